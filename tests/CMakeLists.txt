@@ -1,0 +1,7 @@
+include(HilTesting)
+# One folder per component's unit tests; integration tests start real processes over real Fast DDS.
+foreach(dir plant actuator controller common sim integration)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
