@@ -1,0 +1,69 @@
+// Process conventions shared by every executable of the testbench: common command-line flags,
+// named loggers, and clean shutdown on SIGINT/SIGTERM.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/logger.h>
+
+namespace hil::common {
+
+// Flags every node accepts. A tool registers only the groups it needs.
+struct CommonOptions {
+  int domain_id = 0;                   // --domain: DDS domain id, 0..232
+  std::string transport = "loopback";  // --transport: loopback | lan | discovery-server
+  std::string interface_address;       // --interface: lan profile, address of the interface to use
+  std::string discovery_server = "127.0.0.1:11811";  // --discovery-server host:port
+  std::string log_level = "info";      // --log-level: trace|debug|info|warn|error|critical|off
+  std::string log_file;                // --log-file: also write the log here
+  std::string scenario;                // --scenario: scenario file
+};
+
+enum OptionGroup : unsigned {
+  kDdsOptions = 1u,       // --domain --transport --interface --discovery-server
+  kLogOptions = 2u,       // --log-level --log-file
+  kScenarioOption = 4u,   // --scenario
+  kAllOptions = 7u,
+};
+
+// Registers the chosen groups of common flags on `app`, with checked values.
+void add_common_options(CLI::App& app, CommonOptions& options, unsigned groups = kAllOptions);
+
+// Parses argv with CLI11 and returns the process exit status to use if parsing ended the program
+// (--help: 0; a bad flag: 2, after a message naming it), or -1 to go on.
+int parse_command_line(CLI::App& app, int argc, char** argv);
+
+// A named spdlog logger ("plant", "clock", ...) writing to stderr and, if `log_file` is not
+// empty, to that file. The level name must be one of spdlog's; it was checked by the flag.
+std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::string& level,
+                                            const std::string& log_file = "");
+
+// Process-wide shutdown request set by SIGINT or SIGTERM. install() once at start; the handler only
+// sets an atomic flag, the main loop polls it (never blocks without a bound) and deletes its DDS
+// entities on the way out, so no /dev/shm files are left behind.
+class Shutdown {
+ public:
+  static void install();
+  static bool requested();
+  static int signal_number();  // the signal that asked, 0 if none
+  static void request(int signal_number = 0);  // e.g. from a test or on an internal fatal error
+  // Sleeps until shutdown is requested or `timeout` has passed; returns requested().
+  static bool wait_for(std::chrono::milliseconds timeout);
+};
+
+// CLOCK_MONOTONIC in ns (the wall-clock time base of the testbench's timing statistics).
+std::int64_t monotonic_ns();
+
+// Exit codes used by every executable.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,      // the run failed (a peer died, a fault, a timeout)
+  kExitUsage = 2,        // bad command line or bad scenario file
+  kExitInterrupted = 130 // stopped by SIGINT/SIGTERM before the end
+};
+
+}  // namespace hil::common

@@ -1,0 +1,117 @@
+#include "hil/common/process.hpp"
+
+#include <atomic>
+#include <csignal>
+#include <ctime>
+#include <thread>
+#include <vector>
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+namespace hil::common {
+
+void add_common_options(CLI::App& app, CommonOptions& options, unsigned groups) {
+  if ((groups & kDdsOptions) != 0u) {
+    // 232 is the largest domain id whose RTPS port numbers stay below 65535 with the default mapping.
+    app.add_option("--domain", options.domain_id, "DDS domain id")
+        ->check(CLI::Range(0, 232))
+        ->capture_default_str();
+    app.add_option("--transport", options.transport,
+                   "transport profile: loopback (shared memory + UDP on 127.0.0.1), lan, "
+                   "discovery-server")
+        ->check(CLI::IsMember({"loopback", "lan", "discovery-server"}))
+        ->capture_default_str();
+    app.add_option("--interface", options.interface_address,
+                   "lan profile: IPv4 address of the interface to use");
+    app.add_option("--discovery-server", options.discovery_server,
+                   "discovery-server profile: server address host:port")
+        ->capture_default_str();
+  }
+  if ((groups & kLogOptions) != 0u) {
+    app.add_option("--log-level", options.log_level, "log level")
+        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+        ->capture_default_str();
+    app.add_option("--log-file", options.log_file, "also write the log to this file");
+  }
+  if ((groups & kScenarioOption) != 0u) {
+    app.add_option("--scenario", options.scenario, "scenario file (TOML)")
+        ->check(CLI::ExistingFile);
+  }
+}
+
+int parse_command_line(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+  return -1;
+}
+
+std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::string& level,
+                                            const std::string& log_file) {
+  if (auto existing = spdlog::get(name)) {
+    return existing;
+  }
+  std::vector<spdlog::sink_ptr> sinks;
+  sinks.push_back(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  if (!log_file.empty()) {
+    sinks.push_back(std::make_shared<spdlog::sinks::basic_file_sink_mt>(log_file, true));
+  }
+  auto logger = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
+  logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%-5l%$ [%n] %v");
+  logger->set_level(spdlog::level::from_str(level));
+  logger->flush_on(spdlog::level::warn);
+  spdlog::register_logger(logger);
+  return logger;
+}
+
+namespace {
+std::atomic<int> g_shutdown_signal{-1};  // -1: not requested
+extern "C" void on_shutdown_signal(int signal_number) {
+  g_shutdown_signal.store(signal_number);
+}
+}  // namespace
+
+void Shutdown::install() {
+  struct sigaction action {};
+  action.sa_handler = on_shutdown_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = 0;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+bool Shutdown::requested() { return g_shutdown_signal.load() >= 0; }
+
+int Shutdown::signal_number() {
+  const int value = g_shutdown_signal.load();
+  return value < 0 ? 0 : value;
+}
+
+void Shutdown::request(int signal_number) { g_shutdown_signal.store(signal_number); }
+
+bool Shutdown::wait_for(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!requested() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return requested();
+}
+
+std::int64_t monotonic_ns() {
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * 1000000000LL + now.tv_nsec;
+}
+
+}  // namespace hil::common
