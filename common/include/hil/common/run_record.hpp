@@ -1,0 +1,89 @@
+// A run's outputs (DESIGN "A run"): the folder every run writes, in-process or distributed.
+//   scenario.toml    the canonical scenario as run
+//   timeseries.csv   one row per step (StepRecord), numbers in shortest round-trip form
+//   metrics.json     documented keys (docs/metrics.md)
+//   fig*.png         figures in the style of the paper's Figures 1-5 (gnuplot)
+// Rows stream to disk as they come: memory stays bounded on long runs.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hil/common/scenario.hpp"
+
+namespace hil::common {
+
+// Everything recorded about step k. Angles rad, rates rad/s, time s (t_k = k dt from integer ns).
+struct StepRecord {
+  std::uint64_t step = 0;
+  double t_s = 0;
+  double gamma_d_rad = 0, gamma_rad = 0, theta_rad = 0, q_radps = 0, alpha_rad = 0;
+  double u_rad = 0;      // command u_k that left the controller
+  double delta_rad = 0;  // actuator output delta_k, held by the plant over [t_k, t_k + dt]
+  double e1_rad = 0, e2_rad = 0, e3_radps = 0;
+  double alpha1_rad = 0, alpha2_radps = 0, alpha2f_rad = 0, alpha3f_radps = 0;
+  double zeta = 0, nussbaum = 0;
+  double delta_hat1 = 0, delta_hat2 = 0, delta_hat3 = 0;
+  double w1_norm = 0, w2_norm = 0, w3_norm = 0;
+  double d_w_radps = 0, d_n_radps2 = 0;
+  std::uint32_t guard_flags = 0;      // controller guard bits
+  std::uint32_t actuator_status = 0;  // actuator StatusBit bits
+};
+
+// The CSV header line (without newline), and one row formatted the same way by every writer.
+const char* timeseries_header();
+void format_timeseries_row(const StepRecord& record, std::string& line);
+
+// Streams StepRecords to timeseries.csv.
+class TimeSeriesWriter {
+ public:
+  explicit TimeSeriesWriter(const std::string& path);  // throws std::runtime_error naming the path
+  ~TimeSeriesWriter();
+  TimeSeriesWriter(const TimeSeriesWriter&) = delete;
+  TimeSeriesWriter& operator=(const TimeSeriesWriter&) = delete;
+  void write(const StepRecord& record);
+  void flush();
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::string line_;
+};
+
+// Online metrics over the scenario's evaluation window (docs/metrics.md lists every key).
+class MetricsAccumulator {
+ public:
+  explicit MetricsAccumulator(const Scenario& scenario);
+  void add(const StepRecord& record);
+  // Timing and completion are known only to the runner.
+  nlohmann::json finish(double wall_time_s, bool complete, const std::string& end_reason,
+                        std::uint64_t overruns = 0) const;
+  std::uint64_t steps() const { return steps_; }
+
+ private:
+  double dt_s_, eval_start_s_, eval_end_s_;
+  std::string scenario_name_, law_;
+  std::uint64_t steps_ = 0, window_steps_ = 0;
+  double last_t_s_ = 0;
+  double sum_e2_ = 0, max_e_ = 0, sum_u2_ = 0;
+  double u_max_ = 0, delta_max_ = 0, delta_rate_max_ = 0, delta_variation_ = 0;
+  double previous_delta_ = 0;
+  bool have_previous_ = false;
+  double zeta_max_ = 0, zeta_last_ = 0;
+  std::uint64_t guard_steps_ = 0, dead_band_steps_ = 0, backlash_hold_steps_ = 0,
+                saturated_steps_ = 0, rate_limited_steps_ = 0;
+};
+
+// Writes the gnuplot script for the run folder's figures and runs gnuplot on it. Returns false (and
+// says why in `error`) if gnuplot is missing or fails; the run folder is still valid without
+// figures.
+bool write_figures(const std::string& run_dir, const std::string& title, std::string& error);
+
+// Writes text to a file atomically (temp file + rename): nothing half-written is ever left.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace hil::common

@@ -1,0 +1,128 @@
+// Scenario files: one TOML file describes a run (docs/scenario-format.md).
+//
+// Every numeric parameter has a unit (in its key's suffix), a default and a checked range, listed
+// in one table (parameter_table()) that also generates the format documentation (`hil-sim
+// --list-params`). A malformed file, an unknown key, a wrong type or an out-of-range value raises
+// ScenarioError naming the file, line and key; executables turn it into exit status 2.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hil/actuator/chain.hpp"
+#include "hil/actuator/stages.hpp"
+#include "hil/controller/controller.hpp"
+#include "hil/controller/dsc.hpp"
+#include "hil/controller/factory.hpp"
+#include "hil/controller/pid.hpp"
+#include "hil/controller/reference.hpp"
+#include "hil/plant/aircraft_data.h"
+#include "hil/plant/coefficients.h"
+#include "hil/plant/disturbance.h"
+#include "hil/plant/longitudinal_plant.h"
+#include "hil/plant/state.h"
+#include "hil/plant/trim.h"
+
+namespace hil::common {
+
+// How the run is stepped: all times are integer nanoseconds on the wire (DESIGN: t_k = k * dt).
+struct RunSettings {
+  double dt_s = 0.001;        // step length
+  double duration_s = 20.0;   // simulated time; steps = round(duration / dt)
+  double eval_start_s = 5.0;  // metrics window [eval_start, eval_end]
+  double eval_end_s = 20.0;
+  int rk4_substeps = 1;         // plant RK4 sub-steps per control step
+  int command_delay_steps = 0;  // link delay controller -> actuator, in steps
+  int output_delay_steps = 0;   // link delay actuator -> plant, in steps
+};
+
+struct Scenario {
+  std::string source_file;  // path it was loaded from ("" if built in code)
+  std::string name = "unnamed";
+  std::string description;
+
+  RunSettings run;
+
+  plant::AircraftData aircraft = plant::stevens_medium_transport();
+  plant::AeroScale aero_scale;  // applied to the plant only: the controller keeps the nominal model
+  plant::State initial;         // x(0)
+  bool initial_trim =
+      false;  // true: x(0) is the trim at initial.gamma, delta(0) the trim deflection
+
+  std::vector<plant::DisturbanceComponent> d_w;  // rad/s on gamma-dot, eq. (1)
+  std::vector<plant::DisturbanceComponent> d_n;  // rad/s^2 on q-dot, eq. (1)
+
+  controller::ReferenceParams reference;
+
+  // Actuator chain in order, names from {general_form, dead_zone, backlash, saturation, rate_limit,
+  // lag}; empty: delta = u.
+  std::vector<std::string> actuator_chain;
+  actuator::GeneralFormParams general_form;
+  actuator::DeadZoneParams dead_zone;
+  actuator::BacklashParams backlash;
+  actuator::SaturationParams saturation;
+  actuator::RateLimitParams rate_limit;
+  actuator::LagParams lag;
+
+  std::string law = "scheme1";  // scheme1 | scheme2 | pid
+  controller::DscParams dsc;
+  controller::PidParams pid;
+
+  std::int64_t dt_ns() const;
+  std::uint64_t steps() const;
+};
+
+// Thrown for every problem with a scenario file. what() reads "FILE:LINE: key 'KEY': MESSAGE".
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(std::string file, int line, std::string key, const std::string& message);
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }  // 0 if unknown
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string file_;
+  int line_;
+  std::string key_;
+};
+
+// Loads and checks a scenario file. Controller nominal model values (dsc.f5_nominal_per_s,
+// dsc.f3_nominal_per_s2, pid.f5_nominal_per_s) that the file does not set are computed from the
+// aircraft data without aero_scale: the controller knows the nominal aircraft, not the true one.
+//
+// A file may name `base = "other.toml"` (relative to itself): the base is loaded first and this
+// file's keys override it, table by table. `overrides` are KEY=VALUE assignments applied last
+// (hil-sim --set), e.g. "controller.law=pid" or "controller.dsc.k1=20".
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+Scenario parse_scenario(const std::string& toml_text, const std::string& source_name);
+
+// The canonical text of a scenario: every key explicit, in table order, numbers round-trippable.
+// parse_scenario(to_toml(s)) gives back s exactly.
+std::string to_toml(const Scenario& scenario);
+// FNV-1a 64 of to_toml(), as 16 hex digits: two processes agree on a run iff their digests do.
+std::string scenario_digest(const Scenario& scenario);
+
+// One row of the parameter table (units, defaults and ranges are in the file's units).
+struct ParameterInfo {
+  std::string key;   // dotted path, e.g. "controller.dsc.k1"
+  std::string unit;  // e.g. "1/s", "rad", "deg/s", "-"
+  std::string type;  // "real", "integer", "bool", "string", "string list", "table list"
+  std::string default_value;
+  std::string range;  // e.g. "[0, 1000]" or the allowed names
+  std::string description;
+};
+std::vector<ParameterInfo> parameter_table();
+std::string parameter_table_markdown();
+
+// Factories: the cores configured as the scenario says.
+plant::Coefficients true_coefficients(const Scenario& scenario);     // with aero_scale
+plant::Coefficients nominal_coefficients(const Scenario& scenario);  // without
+plant::LongitudinalPlant make_plant(const Scenario& scenario);
+plant::State initial_state(const Scenario& scenario);
+actuator::Chain make_actuator(const Scenario& scenario);
+std::unique_ptr<controller::Controller> make_controller(const Scenario& scenario);
+
+}  // namespace hil::common

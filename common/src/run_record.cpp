@@ -1,0 +1,236 @@
+#include "hil/common/run_record.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+#include "hil/actuator/stages.hpp"
+
+namespace hil::common {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+
+void append_real(std::string& line, double value) {
+  char buffer[32];
+  // Shortest text that reads back to the same double: bit-exact comparison of runs by text.
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  line.append(buffer, result.ptr);
+}
+
+template <class Integer>
+void append_integer(std::string& line, Integer value) {
+  char buffer[24];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  line.append(buffer, result.ptr);
+}
+
+}  // namespace
+
+const char* timeseries_header() {
+  return "step,t_s,gamma_d_rad,gamma_rad,theta_rad,q_radps,alpha_rad,u_rad,delta_rad,e1_rad,e2_rad,"
+         "e3_radps,"
+         "alpha1_rad,alpha2_radps,alpha2f_rad,alpha3f_radps,zeta,nussbaum,delta_hat1,delta_hat2,"
+         "delta_hat3,"
+         "w1_norm,w2_norm,w3_norm,d_w_radps,d_n_radps2,guard_flags,actuator_status";
+}
+
+void format_timeseries_row(const StepRecord& r, std::string& line) {
+  line.clear();
+  append_integer(line, r.step);
+  for (const double v : {r.t_s,       r.gamma_d_rad, r.gamma_rad,    r.theta_rad,   r.q_radps,
+                         r.alpha_rad, r.u_rad,       r.delta_rad,    r.e1_rad,      r.e2_rad,
+                         r.e3_radps,  r.alpha1_rad,  r.alpha2_radps, r.alpha2f_rad, r.alpha3f_radps,
+                         r.zeta,      r.nussbaum,    r.delta_hat1,   r.delta_hat2,  r.delta_hat3,
+                         r.w1_norm,   r.w2_norm,     r.w3_norm,      r.d_w_radps,   r.d_n_radps2}) {
+    line.push_back(',');
+    append_real(line, v);
+  }
+  line.push_back(',');
+  append_integer(line, r.guard_flags);
+  line.push_back(',');
+  append_integer(line, r.actuator_status);
+  line.push_back('\n');
+}
+
+TimeSeriesWriter::TimeSeriesWriter(const std::string& path) : file_(std::fopen(path.c_str(), "w")) {
+  if (file_ == nullptr) {
+    throw std::runtime_error(path + ": cannot open for writing");
+  }
+  static char buffer[1 << 16];
+  std::setvbuf(file_, buffer, _IOFBF, sizeof buffer);
+  std::fputs(timeseries_header(), file_);
+  std::fputc('\n', file_);
+}
+
+TimeSeriesWriter::~TimeSeriesWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void TimeSeriesWriter::write(const StepRecord& record) {
+  format_timeseries_row(record, line_);
+  std::fwrite(line_.data(), 1, line_.size(), file_);
+}
+
+void TimeSeriesWriter::flush() {
+  std::fflush(file_);
+}
+
+MetricsAccumulator::MetricsAccumulator(const Scenario& scenario)
+    : dt_s_(scenario.run.dt_s),
+      eval_start_s_(scenario.run.eval_start_s),
+      eval_end_s_(scenario.run.eval_end_s),
+      scenario_name_(scenario.name),
+      law_(scenario.law) {}
+
+void MetricsAccumulator::add(const StepRecord& r) {
+  ++steps_;
+  last_t_s_ = r.t_s;
+  u_max_ = std::max(u_max_, std::fabs(r.u_rad));
+  delta_max_ = std::max(delta_max_, std::fabs(r.delta_rad));
+  if (have_previous_) {
+    const double change = std::fabs(r.delta_rad - previous_delta_);
+    delta_rate_max_ = std::max(delta_rate_max_, change / dt_s_);
+  }
+  zeta_max_ = std::max(zeta_max_, r.zeta);
+  zeta_last_ = r.zeta;
+  const bool in_window = r.t_s >= eval_start_s_ - 1e-12 && r.t_s <= eval_end_s_ + 1e-12;
+  if (in_window) {
+    const double e = r.gamma_rad - r.gamma_d_rad;
+    ++window_steps_;
+    sum_e2_ += e * e;
+    max_e_ = std::max(max_e_, std::fabs(e));
+    sum_u2_ += r.u_rad * r.u_rad;
+    if (have_previous_) delta_variation_ += std::fabs(r.delta_rad - previous_delta_);
+    if (r.guard_flags != 0u) ++guard_steps_;
+    if ((r.actuator_status & actuator::kInDeadBand) != 0u) ++dead_band_steps_;
+    if ((r.actuator_status & actuator::kBacklashHolding) != 0u) ++backlash_hold_steps_;
+    if ((r.actuator_status & actuator::kSaturated) != 0u) ++saturated_steps_;
+    if ((r.actuator_status & actuator::kRateLimited) != 0u) ++rate_limited_steps_;
+  }
+  previous_delta_ = r.delta_rad;
+  have_previous_ = true;
+}
+
+nlohmann::json MetricsAccumulator::finish(double wall_time_s, bool complete,
+                                          const std::string& end_reason,
+                                          std::uint64_t overruns) const {
+  const double n = static_cast<double>(window_steps_);
+  const double sim_time_s = static_cast<double>(steps_) * dt_s_;
+  auto fraction = [&](std::uint64_t count) {
+    return window_steps_ == 0 ? 0.0 : static_cast<double>(count) / n;
+  };
+  nlohmann::json m;
+  m["scenario"] = scenario_name_;
+  m["law"] = law_;
+  m["complete"] = complete;
+  m["end_reason"] = end_reason;
+  m["steps"] = steps_;
+  m["dt_s"] = dt_s_;
+  m["sim_time_s"] = sim_time_s;
+  m["wall_time_s"] = wall_time_s;
+  m["real_time_factor"] = wall_time_s > 0 ? sim_time_s / wall_time_s : 0.0;
+  m["overruns"] = overruns;
+  m["eval_window_s"] = {eval_start_s_, eval_end_s_};
+  m["eval_steps"] = window_steps_;
+  if (window_steps_ > 0) {
+    m["tracking_rms_deg"] = std::sqrt(sum_e2_ / n) * kDegPerRad;
+    m["tracking_max_deg"] = max_e_ * kDegPerRad;
+    m["u_rms_deg"] = std::sqrt(sum_u2_ / n) * kDegPerRad;
+  } else {
+    m["tracking_rms_deg"] = nullptr;  // the run ended before the window
+    m["tracking_max_deg"] = nullptr;
+    m["u_rms_deg"] = nullptr;
+  }
+  m["u_max_abs"] = u_max_;
+  m["u_max_abs_deg"] = u_max_ * kDegPerRad;
+  m["delta_max_abs"] = delta_max_;
+  m["delta_max_abs_deg"] = delta_max_ * kDegPerRad;
+  m["delta_rate_max_degps"] = delta_rate_max_ * kDegPerRad;
+  m["delta_total_variation_deg"] = delta_variation_ * kDegPerRad;
+  m["zeta_max"] = zeta_max_;
+  m["zeta_final"] = zeta_last_;
+  m["guard_steps"] = guard_steps_;
+  m["dead_band_fraction"] = fraction(dead_band_steps_);
+  m["backlash_hold_fraction"] = fraction(backlash_hold_steps_);
+  m["saturated_fraction"] = fraction(saturated_steps_);
+  m["rate_limited_fraction"] = fraction(rate_limited_steps_);
+  return m;
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  const std::string temp = path + ".tmp";
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(temp + ": cannot open for writing");
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error(temp + ": write failed");
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) throw std::runtime_error(path + ": cannot rename from " + temp + ": " + ec.message());
+}
+
+bool write_figures(const std::string& run_dir, const std::string& title, std::string& error) {
+  // Column numbers follow timeseries_header(); the plot shows degrees.
+  const std::string script =
+      R"(# Figures of a run (regenerate: gnuplot figures.gp in the run folder)
+set datafile separator ','
+set terminal pngcairo size 1000,700 font 'DejaVu Sans,10' noenhanced
+set grid
+set key top right
+d = 180.0/pi
+set xlabel 't [s]'
+TITLE = ')" +
+      title + R"('
+
+set output 'fig1_tracking.png'
+set multiplot layout 2,1 title TITLE.': flight-path angle (cf. paper Fig. 1, 4)'
+set ylabel 'angle [deg]'
+plot 'timeseries.csv' every ::1 using 2:($3*d) with lines lw 2 title 'gamma_d', '' every ::1 using 2:($4*d) with lines lw 1.5 title 'gamma'
+set ylabel 'e1 = gamma - gamma_d [deg]'
+plot 'timeseries.csv' every ::1 using 2:($10*d) with lines title 'e1'
+unset multiplot
+
+set output 'fig2_theta_q.png'
+set multiplot layout 2,1 title TITLE.': pitch angle and pitch rate (cf. paper Fig. 2)'
+set ylabel 'theta [deg]'
+plot 'timeseries.csv' every ::1 using 2:($5*d) with lines title 'theta', '' every ::1 using 2:($7*d) with lines title 'alpha'
+set ylabel 'q [deg/s]'
+plot 'timeseries.csv' every ::1 using 2:($6*d) with lines title 'q'
+unset multiplot
+
+set output 'fig3_control.png'
+set multiplot layout 2,1 title TITLE.': command and actual deflection (cf. paper Fig. 3, 4)'
+set ylabel 'u [deg]'
+plot 'timeseries.csv' every ::1 using 2:($8*d) with lines title 'u (command)'
+set ylabel 'delta [deg]'
+plot 'timeseries.csv' every ::1 using 2:($9*d) with lines title 'delta (actuator output)'
+unset multiplot
+
+set output 'fig5_adaptive.png'
+set multiplot layout 3,1 title TITLE.': adaptive estimates (cf. paper Fig. 5)'
+set ylabel 'delta_hat_i'
+plot 'timeseries.csv' every ::1 using 2:19 with lines title 'delta_hat1', '' every ::1 using 2:20 with lines title 'delta_hat2', '' every ::1 using 2:21 with lines title 'delta_hat3'
+set ylabel '||W_hat_i||'
+plot 'timeseries.csv' every ::1 using 2:22 with lines title '||W1||', '' every ::1 using 2:23 with lines title '||W2||', '' every ::1 using 2:24 with lines title '||W3||'
+set ylabel 'zeta, N(zeta)'
+plot 'timeseries.csv' every ::1 using 2:17 with lines title 'zeta', '' every ::1 using 2:18 with lines title 'N(zeta)'
+unset multiplot
+)";
+  write_file_atomic(run_dir + "/figures.gp", script);
+  const std::string command = "cd '" + run_dir + "' && gnuplot figures.gp > figures.log 2>&1";
+  const int status = std::system(command.c_str());
+  if (status != 0) {
+    error = "gnuplot failed (exit " + std::to_string(status) + "), see " + run_dir + "/figures.log";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace hil::common

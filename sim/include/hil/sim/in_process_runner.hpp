@@ -1,0 +1,40 @@
+// The in-process runner: plant, actuator and controller cores stepped in one process with exactly
+// the per-step schedule of the distributed run (DESIGN "Per-step schedule"). It is the reference
+// every distributed run of a scenario must equal bit for bit.
+//
+// Step k (t_k = k * dt, computed from integer nanoseconds):
+//   1. the plant reports x(t_k)                                          (PlantState k)
+//   2. the controller computes u_k from x(t_k) and gamma_d(t_k)           (ActuatorCommand k)
+//   3. the actuator computes delta_k from u_{k - command_delay}           (ActuatorOutput k)
+//   4. the plant integrates eq. (1) over [t_k, t_k + dt] holding delta_{k - output_delay}
+// Samples before step 0 of a delayed link are 0.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "hil/common/run_record.hpp"
+#include "hil/common/scenario.hpp"
+
+namespace hil::sim {
+
+struct RunOutcome {
+  std::uint64_t steps_completed = 0;
+  bool complete = false;
+  std::string end_reason;  // "completed", "diverged: ...", "interrupted"
+};
+
+// Runs the scenario; calls `on_step` once per completed step, in order. `should_stop` is polled
+// every step (an interrupt). A non-finite or runaway plant state (|gamma| or |theta| > 90 deg) ends
+// the run with complete = false and the reason.
+RunOutcome run_in_process(const common::Scenario& scenario,
+                          const std::function<void(const common::StepRecord&)>& on_step,
+                          const std::function<bool()>& should_stop = {});
+
+// t_k in seconds from integer nanoseconds, the same conversion every node uses.
+inline double step_time_s(std::uint64_t step, std::int64_t dt_ns) {
+  return static_cast<double>(static_cast<std::int64_t>(step) * dt_ns) * 1e-9;
+}
+
+}  // namespace hil::sim

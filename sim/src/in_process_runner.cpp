@@ -1,0 +1,109 @@
+#include "hil/sim/in_process_runner.hpp"
+
+#include <cmath>
+#include <deque>
+
+namespace hil::sim {
+namespace {
+
+constexpr double kRunawayAngleRad = 3.14159265358979323846 / 2.0;
+
+// A link with a delay of N steps: what goes in at step k comes out at step k + N (0 before).
+class DelayLine {
+ public:
+  explicit DelayLine(int delay_steps) : buffer_(static_cast<std::size_t>(delay_steps), 0.0) {}
+  double pass(double value) {
+    if (buffer_.empty()) return value;
+    buffer_.push_back(value);
+    const double out = buffer_.front();
+    buffer_.pop_front();
+    return out;
+  }
+
+ private:
+  std::deque<double> buffer_;
+};
+
+}  // namespace
+
+RunOutcome run_in_process(const common::Scenario& scenario,
+                          const std::function<void(const common::StepRecord&)>& on_step,
+                          const std::function<bool()>& should_stop) {
+  plant::LongitudinalPlant plant = common::make_plant(scenario);
+  actuator::Chain actuator = common::make_actuator(scenario);
+  auto controller = common::make_controller(scenario);
+  DelayLine command_link(scenario.run.command_delay_steps);
+  DelayLine output_link(scenario.run.output_delay_steps);
+  const plant::Disturbance d_w(scenario.d_w);
+  const plant::Disturbance d_n(scenario.d_n);
+
+  const std::int64_t dt_ns = scenario.dt_ns();
+  const double dt_s = static_cast<double>(dt_ns) * 1e-9;
+  const std::uint64_t steps = scenario.steps();
+
+  RunOutcome outcome;
+  common::StepRecord record;
+  for (std::uint64_t k = 0; k < steps; ++k) {
+    if (should_stop && should_stop()) {
+      outcome.end_reason = "interrupted";
+      return outcome;
+    }
+    const double t_s = step_time_s(k, dt_ns);
+    const plant::State x = plant.state();
+    if (!std::isfinite(x.gamma_rad) || !std::isfinite(x.theta_rad) || !std::isfinite(x.q_radps) ||
+        std::fabs(x.gamma_rad) > kRunawayAngleRad || std::fabs(x.theta_rad) > kRunawayAngleRad) {
+      outcome.end_reason =
+          "diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k);
+      return outcome;
+    }
+
+    controller::Measurement measurement{};
+    measurement.t_s = t_s;
+    measurement.gamma_rad = x.gamma_rad;
+    measurement.theta_rad = x.theta_rad;
+    measurement.q_radps = x.q_radps;
+    measurement.reference = controller::reference_at(scenario.reference, t_s);
+    const double u = controller->step(measurement, dt_s);
+    const double delta = actuator.step(command_link.pass(u), t_s, dt_s);
+    const double delta_held = output_link.pass(delta);
+
+    const controller::Diagnostics& diag = controller->diagnostics();
+    record.step = k;
+    record.t_s = t_s;
+    record.gamma_d_rad = measurement.reference.gamma_d_rad;
+    record.gamma_rad = x.gamma_rad;
+    record.theta_rad = x.theta_rad;
+    record.q_radps = x.q_radps;
+    record.alpha_rad = x.theta_rad - x.gamma_rad;
+    record.u_rad = u;
+    record.delta_rad = delta_held;
+    record.e1_rad = diag.e1_rad;
+    record.e2_rad = diag.e2_rad;
+    record.e3_radps = diag.e3_radps;
+    record.alpha1_rad = diag.alpha1_rad;
+    record.alpha2_radps = diag.alpha2_radps;
+    record.alpha2f_rad = diag.alpha2f_rad;
+    record.alpha3f_radps = diag.alpha3f_radps;
+    record.zeta = diag.zeta;
+    record.nussbaum = diag.nussbaum;
+    record.delta_hat1 = diag.delta_hat1;
+    record.delta_hat2 = diag.delta_hat2;
+    record.delta_hat3 = diag.delta_hat3;
+    record.w1_norm = diag.w1_norm;
+    record.w2_norm = diag.w2_norm;
+    record.w3_norm = diag.w3_norm;
+    record.d_w_radps = d_w.value(t_s);
+    record.d_n_radps2 = d_n.value(t_s);
+    record.guard_flags = diag.guard_flags;
+    record.actuator_status = actuator.status();
+
+    plant.step(t_s, dt_s, delta_held);
+    on_step(record);
+    outcome.steps_completed = k + 1;
+  }
+  outcome.complete = true;
+  outcome.end_reason = "completed";
+  return outcome;
+}
+
+}  // namespace hil::sim

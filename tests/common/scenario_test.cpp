@@ -1,0 +1,247 @@
+// Scenario files: every kind of bad input gives an error naming file, line and key; good files
+// load, and the canonical text reads back to the same scenario.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "hil/common/run_record.hpp"
+#include "hil/common/scenario.hpp"
+
+namespace {
+
+using hil::common::parse_scenario;
+using hil::common::ScenarioError;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// Expects parse to throw, and returns the error for further checks.
+ScenarioError expect_error(const std::string& text) {
+  try {
+    parse_scenario(text, "test.toml");
+  } catch (const ScenarioError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return ScenarioError("", 0, "", "");
+}
+
+TEST(ScenarioLoad, EmptyFileGivesDocumentedDefaults) {
+  const auto s = parse_scenario("", "empty.toml");
+  EXPECT_EQ(s.name, "unnamed");
+  EXPECT_EQ(s.run.dt_s, 0.001);
+  EXPECT_EQ(s.steps(), 20000u);
+  EXPECT_EQ(s.dt_ns(), 1000000);
+  EXPECT_EQ(s.law, "scheme1");
+  EXPECT_TRUE(s.actuator_chain.empty());
+  // Controller nominal model values come from the aircraft (nose-up-positive: f3 > 0).
+  EXPECT_NEAR(s.dsc.f5_nominal_per_s, 0.594, 0.01);
+  EXPECT_GT(s.dsc.f3_nominal_per_s2, 0.0);
+}
+
+TEST(ScenarioLoad, UnitsAreConverted) {
+  const auto s = parse_scenario(
+      "[reference]\namplitude_deg = 3\n[actuator.saturation]\nmax_deg = 25\n[actuator.rate_limit]\n"
+      "max_rate_degps = 60\n",
+      "t.toml");
+  EXPECT_DOUBLE_EQ(s.reference.amplitude_rad, 3 * kDeg);
+  EXPECT_DOUBLE_EQ(s.saturation.max_rad, 25 * kDeg);
+  EXPECT_DOUBLE_EQ(s.rate_limit.max_rate_radps, 60 * kDeg);
+}
+
+TEST(ScenarioErrors, MalformedTomlNamesFileAndLine) {
+  const auto e = expect_error("name = \"x\"\n[run]\ndt_s = = 3\n");
+  EXPECT_EQ(e.file(), "test.toml");
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_NE(std::string(e.what()).find("malformed TOML"), std::string::npos) << e.what();
+}
+
+TEST(ScenarioErrors, UnknownKeyNamesKeyLineAndSuggestion) {
+  const auto e = expect_error("[controller.dsc]\nk1 = 2\nkk3 = 4\n");
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_EQ(e.key(), "controller.dsc.kk3");
+  EXPECT_NE(std::string(e.what()).find("unknown key"), std::string::npos) << e.what();
+  const auto top = expect_error("speed = 3\n");
+  EXPECT_EQ(top.key(), "speed");
+}
+
+TEST(ScenarioErrors, WrongTypeNamesKey) {
+  const auto e = expect_error("[run]\ndt_s = \"fast\"\n");
+  EXPECT_EQ(e.key(), "run.dt_s");
+  EXPECT_EQ(e.line(), 2);
+  EXPECT_NE(std::string(e.what()).find("wrong type"), std::string::npos);
+  EXPECT_EQ(expect_error("[run]\nrk4_substeps = 1.5\n").key(), "run.rk4_substeps");
+  EXPECT_EQ(expect_error("[controller]\nlaw = 3\n").key(), "controller.law");
+  EXPECT_EQ(expect_error("[initial]\ntrim = 1\n").key(), "initial.trim");
+  EXPECT_EQ(expect_error("run = 3\n").key(), "run");
+}
+
+TEST(ScenarioErrors, OutOfRangeNamesKeyRangeAndUnit) {
+  const auto e = expect_error("[actuator.saturation]\nmax_deg = 120\n");
+  EXPECT_EQ(e.key(), "actuator.saturation.max_deg");
+  EXPECT_EQ(e.line(), 2);
+  const std::string what = e.what();
+  EXPECT_NE(what.find("out of range [0.0, 90.0] deg"), std::string::npos) << what;
+  EXPECT_EQ(expect_error("[run]\ndt_s = 0\n").key(), "run.dt_s");
+  EXPECT_EQ(expect_error("[controller.dsc]\nk1 = -1\n").key(), "controller.dsc.k1");
+  EXPECT_EQ(expect_error("[run]\nrk4_substeps = 0\n").key(), "run.rk4_substeps");
+  EXPECT_EQ(expect_error("[run]\ndt_s = nan\n").key(), "run.dt_s");
+}
+
+TEST(ScenarioErrors, BadNamesInListsAndEnums) {
+  EXPECT_EQ(expect_error("[actuator]\nchain = [\"dead_zone\", \"gearbox\"]\n").key(),
+            "actuator.chain");
+  EXPECT_EQ(expect_error("[actuator]\nchain = [\"lag\", \"lag\"]\n").key(), "actuator.chain");
+  EXPECT_EQ(expect_error("[controller]\nlaw = \"mpc\"\n").key(), "controller.law");
+  EXPECT_EQ(expect_error("[aircraft]\nelevator_sign = \"up\"\n").key(), "aircraft.elevator_sign");
+}
+
+TEST(ScenarioErrors, DisturbanceComponents) {
+  EXPECT_EQ(expect_error("[[disturbance.d_w]]\namplitude = 1\n").key(), "disturbance.d_w[0].kind");
+  EXPECT_EQ(expect_error(
+                "[[disturbance.d_n]]\nkind = \"sinusoid\"\n[[disturbance.d_n]]\nkind = \"gust\"\n")
+                .key(),
+            "disturbance.d_n[1].kind");
+  const auto e = expect_error("[[disturbance.d_w]]\nkind = \"noise\"\nseed = -1\n");
+  EXPECT_EQ(e.key(), "disturbance.d_w[0].seed");
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_EQ(expect_error("[[disturbance.d_w]]\nkind = \"step\"\nstart = 1\n").key(),
+            "disturbance.d_w[0].start");
+}
+
+TEST(ScenarioErrors, Consistency) {
+  EXPECT_EQ(expect_error("[run]\nduration_s = 10\neval_end_s = 12\n").key(), "run.eval_end_s");
+  EXPECT_EQ(expect_error("[run]\neval_start_s = 8\neval_end_s = 6\n").key(), "run.eval_start_s");
+  EXPECT_EQ(
+      expect_error("[run]\ndt_s = 0.003\nduration_s = 0.01\neval_start_s = 0\neval_end_s = 0.01\n")
+          .key(),
+      "run.duration_s");
+}
+
+TEST(ScenarioLoad, CanonicalTextRoundTripsExactly) {
+  for (const auto& entry : std::filesystem::directory_iterator(HIL_SCENARIO_DIR)) {
+    if (entry.path().extension() != ".toml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const auto s = hil::common::load_scenario(entry.path().string());
+    const std::string canonical = hil::common::to_toml(s);
+    const auto again = parse_scenario(canonical, "canonical.toml");
+    EXPECT_EQ(hil::common::to_toml(again), canonical);
+    EXPECT_EQ(hil::common::scenario_digest(again), hil::common::scenario_digest(s));
+    EXPECT_EQ(again.d_w.size(), s.d_w.size());
+    EXPECT_EQ(again.dsc.f3_nominal_per_s2, s.dsc.f3_nominal_per_s2);
+  }
+}
+
+TEST(ScenarioLoad, DigestChangesWithAnyParameter) {
+  const auto a = parse_scenario("", "a.toml");
+  const auto b = parse_scenario("[controller.dsc]\nk1 = 2.5000000001\n", "b.toml");
+  EXPECT_NE(hil::common::scenario_digest(a), hil::common::scenario_digest(b));
+  EXPECT_EQ(hil::common::scenario_digest(a).size(), 16u);
+}
+
+class TempDir {
+ public:
+  TempDir()
+      : path_(std::filesystem::temp_directory_path() /
+              ("hil-scenario-" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path_ / name) << text;
+    return (path_ / name).string();
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(ScenarioLoad, BaseFilesAndOverrides) {
+  TempDir dir;
+  dir.write("base.toml",
+            "name = \"base\"\n[controller.dsc]\nk1 = 7\nk2 = 8\n[actuator]\nchain = [\"lag\"]\n");
+  const std::string child =
+      dir.write("child.toml", "base = \"base.toml\"\nname = \"child\"\n[controller.dsc]\nk2 = 9\n");
+  const auto s = hil::common::load_scenario(child, {"controller.law=pid", "controller.dsc.k1=11"});
+  EXPECT_EQ(s.name, "child");
+  EXPECT_EQ(s.dsc.k1, 11.0);
+  EXPECT_EQ(s.dsc.k2, 9.0);
+  EXPECT_EQ(s.law, "pid");
+  ASSERT_EQ(s.actuator_chain.size(), 1u);
+  // An error in the base file names the base file and its line.
+  dir.write("bad-base.toml", "[run]\n\ndt_s = 7\n");
+  const std::string bad_child = dir.write("bad-child.toml", "base = \"bad-base.toml\"\n");
+  try {
+    hil::common::load_scenario(bad_child);
+    ADD_FAILURE() << "no error";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(e.file().find("bad-base.toml"), std::string::npos) << e.what();
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.key(), "run.dt_s");
+  }
+  // A missing base, a cycle, a bad override.
+  const std::string missing = dir.write("missing.toml", "base = \"nowhere.toml\"\n");
+  EXPECT_THROW(hil::common::load_scenario(missing), ScenarioError);
+  const std::string cycle = dir.write("cycle.toml", "base = \"cycle.toml\"\n");
+  EXPECT_THROW(hil::common::load_scenario(cycle), ScenarioError);
+  EXPECT_THROW(hil::common::load_scenario(child, {"controller.dsc.k1=-3"}), ScenarioError);
+  EXPECT_THROW(hil::common::load_scenario(child, {"novalue"}), ScenarioError);
+  EXPECT_THROW(hil::common::load_scenario(dir.write("x", "") + ".absent"), ScenarioError);
+}
+
+TEST(ScenarioLoad, ParameterTableCoversEveryKeyWithUnitDefaultAndRange) {
+  const auto rows = hil::common::parameter_table();
+  EXPECT_GT(rows.size(), 100u);
+  for (const auto& row : rows) {
+    SCOPED_TRACE(row.key);
+    EXPECT_FALSE(row.unit.empty());
+    EXPECT_FALSE(row.default_value.empty());
+    if (row.type == "real" || row.type == "integer") {
+      EXPECT_FALSE(row.range.empty());
+    }
+  }
+}
+
+TEST(RunRecord, RowsRoundTripBitExactly) {
+  hil::common::StepRecord r;
+  r.step = 12345;
+  r.t_s = 12.345;
+  r.gamma_rad = 0.1 + 0.2;  // not exactly representable in short decimal
+  r.u_rad = -1e-300;
+  r.guard_flags = 3;
+  std::string line;
+  hil::common::format_timeseries_row(r, line);
+  EXPECT_EQ(line.substr(0, 6), "12345,");
+  EXPECT_NE(line.find("0.30000000000000004"), std::string::npos) << line;
+  EXPECT_NE(line.find("-1e-300"), std::string::npos) << line;
+  EXPECT_EQ(line.back(), '\n');
+  // As many fields as header columns.
+  const std::string header = hil::common::timeseries_header();
+  EXPECT_EQ(std::count(line.begin(), line.end(), ','),
+            std::count(header.begin(), header.end(), ','));
+}
+
+TEST(RunRecord, MetricsOverTheWindowOnly) {
+  auto s = parse_scenario("[run]\ndt_s = 0.5\nduration_s = 4\neval_start_s = 1\neval_end_s = 2\n",
+                          "m.toml");
+  hil::common::MetricsAccumulator m(s);
+  for (int k = 0; k < 8; ++k) {
+    hil::common::StepRecord r;
+    r.step = static_cast<std::uint64_t>(k);
+    r.t_s = 0.5 * k;
+    r.gamma_rad =
+        (k == 0) ? 1.0 : (k >= 2 && k <= 4 ? 2 * kDeg : 0.0);  // error 2 deg inside [1, 2] s
+    r.u_rad = 0.1 * k;
+    m.add(r);
+  }
+  const auto j = m.finish(1.0, true, "completed");
+  EXPECT_EQ(j["steps"], 8);
+  EXPECT_EQ(j["eval_steps"], 3);
+  EXPECT_NEAR(j["tracking_rms_deg"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(j["tracking_max_deg"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(j["u_max_abs"].get<double>(), 0.7, 1e-12);
+  EXPECT_DOUBLE_EQ(j["real_time_factor"].get<double>(), 4.0);
+}
+
+}  // namespace
