@@ -179,9 +179,13 @@ double AdaptiveDscBase::step(const Measurement& m, double dt_s) {
     next_.delta_hat2 = s.delta_hat2 + dt_s * p.mu2 * (e2 * tanh2 - p.sigma4 * s.delta_hat2);
     update_weights(s.w3, phi3_, e3, p.gamma3, p.sigma5, dt_s, next_.w3);  // (25)
     next_.delta_hat3 = s.delta_hat3 + dt_s * p.mu3 * (e3 * tanh3 - p.sigma6 * s.delta_hat3);
-    next_.zeta = s.zeta + dt_s * zeta_dot;               // (24)
-    next_.alpha2f_rad = alpha2f + dt_s * alpha2f_dot;    // (17)
-    next_.alpha3f_radps = alpha3f + dt_s * alpha3f_dot;  // (21)
+    // Conditional integration of zeta against the command limit (see DscParams).
+    const bool command_clipped =
+        !std::isfinite(u_law) || std::abs(u_law) > guard_.command_limit_rad();
+    const bool hold_zeta = p.freeze_zeta_while_limited && command_clipped;
+    next_.zeta = hold_zeta ? s.zeta : s.zeta + dt_s * zeta_dot;  // (24)
+    next_.alpha2f_rad = alpha2f + dt_s * alpha2f_dot;            // (17)
+    next_.alpha3f_radps = alpha3f + dt_s * alpha3f_dot;          // (21)
     next_.filters_initialised = true;
     if (state_finite(next_)) {
       // Swap buffers instead of copying: no allocation on the control path.

@@ -15,9 +15,10 @@ struct DscParams {
   double k1 = 2.5;  ///< (15) e1 gain, 1/s (Section 5)
   double k2 = 1.5;  ///< (19) e2 gain, 1/s (Section 5)
   double k3 = 3.5;  ///< (23) e3 gain, 1/s (Section 5)
-  /// tanh widths v_i of the robust terms, same unit as e_i. Not given by the paper; 0.1 is chosen
-  /// as a smooth sign(): ~6 deg for e1, e2 (a few times the tracking error scale, so the robust
-  /// term does not chatter at 1 kHz) and the Lemma 6 residual 0.2785 v_i delta_i stays small.
+  /// tanh widths v_i of the robust terms, unit of e_i (rad, rad, rad/s). Not given by the paper;
+  /// 0.1 is chosen as a smooth sign(): wide enough (~6 deg) that the robust term does not chatter
+  /// at the 1 kHz control rate, small enough that the Lemma 6 residual 0.2785 v_i delta_i* of
+  /// (39), (41), (29) stays small.
   double v1 = 0.1;
   double v2 = 0.1;      ///< see v1 (not given by the paper)
   double v3 = 0.1;      ///< see v1 (not given by the paper)
@@ -38,6 +39,12 @@ struct DscParams {
   double mu2 = 1.0;    ///< see mu1 (not given by the paper)
   double mu3 = 1.0;    ///< see mu1 (not given by the paper)
   double zeta0 = 1.0;  ///< zeta(0) (Section 5)
+  /// Nussbaum conditional integration (project option; the paper has no command limit): when
+  /// true, zeta is not integrated on a step where the guard clips u (or u is non-finite), since
+  /// (24) assumes u = N(zeta) s is applied. Default false, the paper's law (24) behind the guard:
+  /// in the Section 5 runs with the 1 rad limit it did better with disturbance and neither variant
+  /// survived the no-disturbance case (see docs/controller.md, "Findings").
+  bool freeze_zeta_while_limited = false;
   /// delta_hat_i(0). Section 5 sets "delta_tilde_i(0) = 0", which as printed would need the
   /// unknown delta_i*; read as delta_hat_i(0) = 0, like the weights W_hat_i(0) = 0.
   double delta_hat_initial = 0.0;
@@ -87,6 +94,7 @@ struct DscState {
 ///   W2 += dt Gamma2 (Phi2 e2 - sigma3 W2),  delta2 += dt mu2 (e2 tanh(e2/v2) - sigma4 delta2) (20)
 ///   W3 += dt Gamma3 (Phi3 e3 - sigma5 W3),  delta3 += dt mu3 (e3 tanh(e3/v3) - sigma6 delta3) (25)
 ///   zeta += dt e3 s (24, scheme 1),  alpha_2f += dt alpha_2f_dot,  alpha_3f += dt alpha_3f_dot.
+/// (zeta is held instead on steps the guard clips, if DscParams::freeze_zeta_while_limited.)
 /// u_k is returned at step k (no extra delay). If any updated state is non-finite the whole
 /// update is discarded (kStateNonFinite); u_k always goes through the CommandGuard.
 class AdaptiveDscBase : public Controller {

@@ -16,10 +16,11 @@ namespace hil::controller {
 ///   inner, pitch rate:   u = elevator_trim + kq (q_cmd - q)
 /// with e_gamma = gamma_d - gamma, I_gamma = int e_gamma dt, I_theta = int (theta_cmd - theta) dt.
 ///
-/// The gains place the pitch-attitude loop (f3 kq, the integrator and the airframe) at
-/// s^3 + 3.3 s^2 + 5.4 s + 2.0 (a 2 rad/s, 0.7-damped pair and a pole at 0.5 rad/s), and the
-/// flight-path loop, with the pitch loop taken as ideal, at s^2 + f5 kp_gamma s + f5 ki_gamma
-/// (about 1 rad/s, 0.8 damping).
+/// The gains place the pitch-attitude loop (airframe f1, f2, f3 with kq, kp_theta, ki_theta) at
+/// (s + 0.7)(s^2 + 2 0.7 3 s + 3^2) = s^3 + 4.9 s^2 + 11.94 s + 6.3 (3 rad/s, 0.7 damping, plus
+/// the integrator pole at 0.7 rad/s), and the flight-path loop, with the pitch loop taken as
+/// ideal, at s^2 + f5 kp_gamma s + f5 ki_gamma = s^2 + 0.8 s + 0.25 (0.5 rad/s, 0.8 damping), a
+/// factor 6 below the pitch loop. The 1 rad/s reference is followed mainly by the feed-forward.
 ///
 /// Anti-windup by conditional integration: an integrator is frozen on a step where the
 /// unguarded command (or, for I_gamma, the alpha demand) is beyond its limit and the
@@ -30,11 +31,11 @@ struct PidParams {
   /// Elevator feed-forward, rad: the substitute aircraft's trim deflection at gamma = 0 (18.5 deg).
   /// The pitch integrator absorbs the rest (e.g. the dead zone).
   double elevator_trim_rad = 0.323;
-  double kp_gamma = 2.7;          ///< rad alpha per rad gamma error: f5 kp = 1.6 1/s
-  double ki_gamma_per_s = 1.7;    ///< rad alpha per rad.s: f5 ki = 1.0 1/s^2
-  double kp_theta_per_s = 1.58;   ///< rad/s q demand per rad pitch error
-  double ki_theta_per_s2 = 0.68;  ///< rad/s q demand per rad.s pitch error integral
-  double kq_s = 5.55;             ///< rad elevator per rad/s pitch-rate error
+  double kp_gamma = 1.347;         ///< rad alpha per rad gamma error: f5 kp = 2 0.8 0.5 1/s
+  double ki_gamma_per_s = 0.421;   ///< rad alpha per rad.s: f5 ki = 0.5^2 1/s^2
+  double kp_theta_per_s = 2.465;   ///< rad/s q demand per rad: f3 kq kp = 11.94 + f2
+  double ki_theta_per_s2 = 1.386;  ///< rad/s q demand per rad.s: f3 kq ki = 6.3
+  double kq_s = 8.563;             ///< rad elevator per rad/s q error: f3 kq = 4.9 + f1
   /// |alpha demand| limit, rad (~14 deg): keeps the approach angle of attack short of stall.
   double alpha_command_limit_rad = 0.25;
   GuardParams guard;  ///< command guard (its limit is also the anti-windup saturation level)
