@@ -14,7 +14,8 @@ namespace hil::common {
 
 void add_common_options(CLI::App& app, CommonOptions& options, unsigned groups) {
   if ((groups & kDdsOptions) != 0u) {
-    // 232 is the largest domain id whose RTPS port numbers stay below 65535 with the default mapping.
+    // 232 is the largest domain id whose RTPS port numbers stay below 65535 with the default
+    // mapping.
     app.add_option("--domain", options.domain_id, "DDS domain id")
         ->check(CLI::Range(0, 232))
         ->capture_default_str();
@@ -91,14 +92,18 @@ void Shutdown::install() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
-bool Shutdown::requested() { return g_shutdown_signal.load() >= 0; }
+bool Shutdown::requested() {
+  return g_shutdown_signal.load() >= 0;
+}
 
 int Shutdown::signal_number() {
   const int value = g_shutdown_signal.load();
   return value < 0 ? 0 : value;
 }
 
-void Shutdown::request(int signal_number) { g_shutdown_signal.store(signal_number); }
+void Shutdown::request(int signal_number) {
+  g_shutdown_signal.store(signal_number);
+}
 
 bool Shutdown::wait_for(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;

@@ -1,6 +1,7 @@
 #include "hil/common/scenario.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,13 +24,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Shortest text that reads back to the same double (round-trip), e.g. 0.35 not 0.34999999999999998.
 std::string format_real(double value) {
   char buffer[40];
-  for (int precision = 1; precision <= 17; ++precision) {
-    std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
-    if (std::strtod(buffer, nullptr) == value) {
-      break;
-    }
-  }
-  std::string text = buffer;
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  std::string text(buffer, result.ptr);
   if (text.find_first_of(".eEn") == std::string::npos) {
     text += ".0";  // TOML: keep it a float
   }
@@ -220,6 +216,22 @@ const std::vector<IntParam>& int_params() {
   };
   return table;
 }
+struct BoolParam {
+  std::string key;
+  std::function<bool&(Scenario&)> ref;
+  std::string description;
+};
+
+const std::vector<BoolParam>& bool_params() {
+  static const std::vector<BoolParam> table = {
+      {"initial.trim", [](Scenario& s) -> bool& { return s.initial_trim; },
+       "start from the trim at initial.gamma_deg (theta, q from trim)"},
+      {"controller.dsc.freeze_zeta_while_limited",
+       [](Scenario& s) -> bool& { return s.dsc.freeze_zeta_while_limited; },
+       "hold zeta on steps the command guard clips (not in the paper)"},
+  };
+  return table;
+}
 #undef HIL_REF
 #undef HIL_IREF
 
@@ -266,6 +278,7 @@ class Reader {
     };
     for (const auto& p : real_params()) add_prefixes(p.key);
     for (const auto& p : int_params()) add_prefixes(p.key);
+    for (const auto& p : bool_params()) add_prefixes(p.key);
     walk(root, "", tables);
     apply_defaults_from_model();
     check_consistency(root);
@@ -349,6 +362,14 @@ class Reader {
         return;
       }
     }
+    for (const auto& p : bool_params()) {
+      if (p.key == key) {
+        const auto* b = node.as_boolean();
+        if (b == nullptr) fail(&node, key, "wrong type: expected true or false");
+        p.ref(s_) = b->get();
+        return;
+      }
+    }
     if (key == "base") {
       return;  // resolved by the loader before this walk
     } else if (key == "name") {
@@ -356,10 +377,6 @@ class Reader {
       if (s_.name.empty() || s_.name.size() > 63) fail(&node, key, "must have 1 to 63 characters");
     } else if (key == "description") {
       s_.description = string_of(node, key);
-    } else if (key == "initial.trim") {
-      const auto* b = node.as_boolean();
-      if (b == nullptr) fail(&node, key, "wrong type: expected true or false");
-      s_.initial_trim = b->get();
     } else if (key == "aircraft.preset") {
       member_of(node, key, {"stevens-medium-transport"});
     } else if (key == "aircraft.elevator_sign") {
@@ -396,9 +413,10 @@ class Reader {
     };
     for (const auto& p : real_params()) consider(p.key);
     for (const auto& p : int_params()) consider(p.key);
+    for (const auto& p : bool_params()) consider(p.key);
     for (const char* k :
-         {"name", "description", "initial.trim", "aircraft.preset", "aircraft.elevator_sign",
-          "controller.law", "actuator.chain", "disturbance.d_w", "disturbance.d_n"}) {
+         {"name", "description", "aircraft.preset", "aircraft.elevator_sign", "controller.law",
+          "actuator.chain", "disturbance.d_w", "disturbance.d_n"}) {
       consider(k);
     }
     return best_len >= 3 ? " (did you mean '" + best + "'?)" : "";
@@ -698,8 +716,6 @@ std::string to_toml(const Scenario& scenario) {
           << (s.aircraft.elevator_sign == plant::ElevatorSign::kNoseUpPositive ? kElevatorSigns[0]
                                                                                : kElevatorSigns[1])
           << "\"\n";
-    } else if (table == "initial") {
-      out << "trim = " << (s.initial_trim ? "true" : "false") << "\n";
     } else if (table == "actuator") {
       out << "chain = [";
       for (std::size_t i = 0; i < s.actuator_chain.size(); ++i) {
@@ -708,6 +724,10 @@ std::string to_toml(const Scenario& scenario) {
       out << "]\n";
     } else if (table == "controller") {
       out << "law = " << toml_quoted(s.law) << "\n";
+    }
+    for (const auto& p : bool_params()) {
+      if (table_of(p.key) == table)
+        out << leaf_of(p.key) << " = " << (p.ref(s) ? "true" : "false") << "\n";
     }
     for (const auto& p : int_params()) {
       if (table_of(p.key) == table) out << leaf_of(p.key) << " = " << p.ref(s) << "\n";
@@ -758,8 +778,10 @@ std::vector<ParameterInfo> parameter_table() {
                   "stevens-medium-transport", "base data set; keys in [aircraft] override it"});
   rows.push_back({"aircraft.elevator_sign", "-", "string", "\"nose-up-positive\"",
                   join(kElevatorSigns), "sign convention of delta (docs/conventions.md)"});
-  rows.push_back({"initial.trim", "-", "bool", "false", "true, false",
-                  "start from trim at initial.gamma_deg"});
+  for (const auto& p : bool_params()) {
+    rows.push_back(
+        {p.key, "-", "bool", p.ref(defaults) ? "true" : "false", "true, false", p.description});
+  }
   rows.push_back({"actuator.chain", "-", "string list", "[]", join(kStageNames),
                   "stages in order; [] is delta = u"});
   rows.push_back({"controller.law", "-", "string", "\"scheme1\"", join(kLaws), "control law"});

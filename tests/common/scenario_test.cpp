@@ -223,24 +223,24 @@ TEST(RunRecord, RowsRoundTripBitExactly) {
 }
 
 TEST(RunRecord, MetricsOverTheWindowOnly) {
-  auto s = parse_scenario("[run]\ndt_s = 0.5\nduration_s = 4\neval_start_s = 1\neval_end_s = 2\n",
+  auto s = parse_scenario("[run]\ndt_s = 0.1\nduration_s = 4\neval_start_s = 1\neval_end_s = 2\n",
                           "m.toml");
   hil::common::MetricsAccumulator m(s);
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < 40; ++k) {
     hil::common::StepRecord r;
     r.step = static_cast<std::uint64_t>(k);
-    r.t_s = 0.5 * k;
-    r.gamma_rad =
-        (k == 0) ? 1.0 : (k >= 2 && k <= 4 ? 2 * kDeg : 0.0);  // error 2 deg inside [1, 2] s
-    r.u_rad = 0.1 * k;
+    r.t_s = 0.1 * k;
+    // Error 2 deg inside the window [1, 2] s (steps 10..20), 5 deg before it, 0 after.
+    r.gamma_rad = k < 10 ? 5 * kDeg : (k <= 20 ? 2 * kDeg : 0.0);
+    r.u_rad = 0.01 * k;
     m.add(r);
   }
   const auto j = m.finish(1.0, true, "completed");
-  EXPECT_EQ(j["steps"], 8);
-  EXPECT_EQ(j["eval_steps"], 3);
+  EXPECT_EQ(j["steps"].get<int>(), 40);
+  EXPECT_EQ(j["eval_steps"].get<int>(), 11);
   EXPECT_NEAR(j["tracking_rms_deg"].get<double>(), 2.0, 1e-12);
   EXPECT_NEAR(j["tracking_max_deg"].get<double>(), 2.0, 1e-12);
-  EXPECT_NEAR(j["u_max_abs"].get<double>(), 0.7, 1e-12);
+  EXPECT_NEAR(j["u_max_abs"].get<double>(), 0.39, 1e-12);
   EXPECT_DOUBLE_EQ(j["real_time_factor"].get<double>(), 4.0);
 }
 

@@ -7,8 +7,8 @@
 #include <memory>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/logger.h>
+#include <CLI/CLI.hpp>
 
 namespace hil::common {
 
@@ -18,15 +18,15 @@ struct CommonOptions {
   std::string transport = "loopback";  // --transport: loopback | lan | discovery-server
   std::string interface_address;       // --interface: lan profile, address of the interface to use
   std::string discovery_server = "127.0.0.1:11811";  // --discovery-server host:port
-  std::string log_level = "info";      // --log-level: trace|debug|info|warn|error|critical|off
-  std::string log_file;                // --log-file: also write the log here
-  std::string scenario;                // --scenario: scenario file
+  std::string log_level = "info";  // --log-level: trace|debug|info|warn|error|critical|off
+  std::string log_file;            // --log-file: also write the log here
+  std::string scenario;            // --scenario: scenario file
 };
 
 enum OptionGroup : unsigned {
-  kDdsOptions = 1u,       // --domain --transport --interface --discovery-server
-  kLogOptions = 2u,       // --log-level --log-file
-  kScenarioOption = 4u,   // --scenario
+  kDdsOptions = 1u,      // --domain --transport --interface --discovery-server
+  kLogOptions = 2u,      // --log-level --log-file
+  kScenarioOption = 4u,  // --scenario
   kAllOptions = 7u,
 };
 
@@ -49,7 +49,7 @@ class Shutdown {
  public:
   static void install();
   static bool requested();
-  static int signal_number();  // the signal that asked, 0 if none
+  static int signal_number();                  // the signal that asked, 0 if none
   static void request(int signal_number = 0);  // e.g. from a test or on an internal fatal error
   // Sleeps until shutdown is requested or `timeout` has passed; returns requested().
   static bool wait_for(std::chrono::milliseconds timeout);
@@ -61,9 +61,9 @@ std::int64_t monotonic_ns();
 // Exit codes used by every executable.
 enum ExitCode : int {
   kExitOk = 0,
-  kExitFailure = 1,      // the run failed (a peer died, a fault, a timeout)
-  kExitUsage = 2,        // bad command line or bad scenario file
-  kExitInterrupted = 130 // stopped by SIGINT/SIGTERM before the end
+  kExitFailure = 1,       // the run failed (a peer died, a fault, a timeout)
+  kExitUsage = 2,         // bad command line or bad scenario file
+  kExitInterrupted = 130  // stopped by SIGINT/SIGTERM before the end
 };
 
 }  // namespace hil::common

@@ -1,0 +1,86 @@
+// The one participant factory of the testbench. A Participant is made from a transport profile
+// (transport.hpp), never from a default-constructed DomainParticipantQos, and owns every DDS entity
+// it creates: its publisher and subscriber, topics, writers and readers. Its destructor deletes
+// them all, in order, so no /dev/shm files remain (destroy it on SIGINT/SIGTERM too).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "hil/common/dds/endpoint.hpp"
+#include "hil/common/dds/qos.hpp"
+#include "hil/common/dds/transport.hpp"
+
+namespace hil::common::dds {
+
+class Participant {
+ public:
+  // Creates the participant (enabled) with its publisher and subscriber. Throws std::runtime_error
+  // naming the profile/option on a bad profile or address, or if Fast DDS refuses to create it.
+  Participant(const TransportOptions& transport, int domain_id, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+  Participant(Participant&&) = delete;
+  Participant& operator=(Participant&&) = delete;
+
+  // A writer on `topic` (created on first use, with the generated type registered under its scoped
+  // name, e.g. "hil::PlantState"). Throws if the topic exists with another type.
+  template <class T, class PubSubType>
+  Writer<T, PubSubType> make_writer(const std::string& topic, const QosPreset& qos) {
+    return Writer<T, PubSubType>(
+        create_writer(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), qos));
+  }
+
+  // A reader on `topic`. With `on_data`, every sample is handed to it in the listener thread (and
+  // take/wait_for_data see nothing); otherwise take/wait_for_data, woken as `wake` says.
+  template <class T, class PubSubType>
+  Reader<T, PubSubType> make_reader(const std::string& topic, const QosPreset& qos,
+                                    typename Reader<T, PubSubType>::OnData on_data = {},
+                                    WakeMode wake = WakeMode::kListener) {
+    return Reader<T, PubSubType>(
+        create_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), qos, wake,
+                      Reader<T, PubSubType>::hook_for(std::move(on_data), topic)));
+  }
+
+  int domain_id() const { return domain_id_; }
+  const std::string& name() const { return name_; }
+  const TransportOptions& transport() const { return transport_; }
+  std::string guid_prefix() const;  // "01.0f...." of this participant
+  eprosima::fastdds::dds::DomainParticipant* native() const { return participant_; }
+
+ private:
+  eprosima::fastdds::dds::Topic* topic_for(const std::string& topic,
+                                           eprosima::fastdds::dds::TypeSupport type,
+                                           const QosPreset& qos);
+  std::shared_ptr<detail::WriterCore> create_writer(const std::string& topic,
+                                                    eprosima::fastdds::dds::TypeSupport type,
+                                                    const QosPreset& qos);
+  std::shared_ptr<detail::ReaderCore> create_reader(const std::string& topic,
+                                                    eprosima::fastdds::dds::TypeSupport type,
+                                                    const QosPreset& qos, WakeMode wake,
+                                                    detail::ReaderCore::DataHook on_data);
+  void destroy() noexcept;
+
+  const TransportOptions transport_;
+  const int domain_id_;
+  const std::string name_;
+  std::mutex mutex_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::vector<std::shared_ptr<detail::WriterCore>> writers_;
+  std::vector<std::shared_ptr<detail::ReaderCore>> readers_;
+};
+
+}  // namespace hil::common::dds

@@ -1,0 +1,64 @@
+// Transport profiles: every DDS participant of the testbench is built from one of these, in code.
+// See docs/transports.md. Never create a participant from a default-constructed DomainParticipantQos:
+// it ignores the profile and sends multicast on every interface.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
+#include "hil/common/process.hpp"
+
+namespace hil::common::dds {
+
+// The profile names accepted by --transport.
+inline constexpr const char* kLoopbackProfile = "loopback";
+inline constexpr const char* kLanProfile = "lan";
+inline constexpr const char* kDiscoveryServerProfile = "discovery-server";
+
+// Highest participant id reachable through an initial peer given without a port (ids 0..N-1).
+// Fast DDS's default is 4; the testbench runs a dozen processes or more on one host.
+inline constexpr std::uint32_t kMaxInitialPeersRange = 32;
+
+struct TransportOptions {
+  std::string profile = kLoopbackProfile;  // loopback | lan | discovery-server
+  // lan: IPv4 address of the interface to use (required). discovery-server: the interface the
+  // client uses (default 127.0.0.1; required when the server is not on 127.0.0.0/8).
+  std::string interface_address;
+  // lan: unicast discovery peers, "a.b.c.d" (participant ids 0..kMaxInitialPeersRange-1 of that
+  // host) or "a.b.c.d:port" (exactly that metatraffic port). The interface address itself is always
+  // added, so processes on the same machine find each other.
+  std::vector<std::string> peers;
+  std::string discovery_server;  // discovery-server: "a.b.c.d:port" of server id 0
+  bool shared_memory = true;     // loopback: false = UDPv4 on 127.0.0.1 only
+  // Participant liveliness (how fast a vanished participant is removed).
+  std::int32_t lease_ms = 3000;
+  std::int32_t announcement_ms = 500;
+};
+
+// Extra transport flags that are not in CommonOptions.
+struct TransportExtras {
+  std::vector<std::string> peers;  // --peer (repeatable), lan profile
+  bool no_shm = false;             // --no-shm, loopback profile
+};
+
+// Registers --peer and --no-shm on `app`.
+void add_transport_extra_options(CLI::App& app, TransportExtras& extras);
+
+// The transport options the common flags (--transport --interface --discovery-server) ask for.
+TransportOptions transport_from(const hil::common::CommonOptions& options,
+                                const TransportExtras& extras = {});
+
+// The participant QoS of a profile, named `participant_name`. Throws std::runtime_error naming the
+// profile and the option on a bad profile name or address. Only the factory (Participant) uses
+// this to create participants; it is public so tests and docs can inspect what a profile sets.
+eprosima::fastdds::dds::DomainParticipantQos participant_qos(const TransportOptions& transport,
+                                                             const std::string& participant_name);
+
+// One line saying what a profile opens, for the start-up log.
+std::string describe(const TransportOptions& transport);
+
+}  // namespace hil::common::dds

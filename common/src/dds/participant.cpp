@@ -1,0 +1,148 @@
+// The participant factory: the only file of the project that calls create_participant.
+#include "hil/common/dds/participant.hpp"
+
+#include <stdexcept>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+namespace hil::common::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+constexpr int kMaxDomainId = 232;  // the largest id whose RTPS ports stay below 65535
+}
+
+Participant::Participant(const TransportOptions& transport, int domain_id, const std::string& name)
+    : transport_(transport), domain_id_(domain_id), name_(name) {
+  if (domain_id < 0 || domain_id > kMaxDomainId) {
+    throw std::runtime_error("participant '" + name + "': domain id " + std::to_string(domain_id) +
+                             " is out of range 0.." + std::to_string(kMaxDomainId));
+  }
+  const fdds::DomainParticipantQos qos = participant_qos(transport, name);  // throws on bad options
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  // No participant-level listener (the 2.9.1 listener routing bug): statuses go to the endpoints.
+  participant_ = factory->create_participant(domain_id, qos, nullptr, fdds::StatusMask::none());
+  if (participant_ == nullptr) {
+    throw std::runtime_error("transport profile '" + transport.profile +
+                             "': Fast DDS could not create participant '" + name + "' on domain " +
+                             std::to_string(domain_id) + " (" + describe(transport) + ")");
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT, nullptr,
+                                              fdds::StatusMask::none());
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr,
+                                                fdds::StatusMask::none());
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    destroy();
+    throw std::runtime_error("participant '" + name + "': could not create its publisher/subscriber");
+  }
+}
+
+Participant::~Participant() { destroy(); }
+
+std::string Participant::guid_prefix() const {
+  return participant_ != nullptr ? guid_prefix_string(participant_->guid()) : "";
+}
+
+void Participant::destroy() noexcept {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (participant_ == nullptr) {
+    return;
+  }
+  for (auto& core : readers_) {
+    if (auto* reader = core->detach()) {
+      reader->set_listener(nullptr);
+      subscriber_->delete_datareader(reader);
+    }
+  }
+  for (auto& core : writers_) {
+    if (auto* writer = core->detach()) {
+      writer->set_listener(nullptr);
+      publisher_->delete_datawriter(writer);
+    }
+  }
+  readers_.clear();
+  writers_.clear();
+  if (subscriber_ != nullptr) {
+    participant_->delete_subscriber(subscriber_);
+    subscriber_ = nullptr;
+  }
+  if (publisher_ != nullptr) {
+    participant_->delete_publisher(publisher_);
+    publisher_ = nullptr;
+  }
+  for (auto& [topic_name, topic] : topics_) {
+    participant_->delete_topic(topic);
+  }
+  topics_.clear();
+  // Whatever is left (nothing, normally) goes too, so delete_participant cannot refuse.
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
+}
+
+fdds::Topic* Participant::topic_for(const std::string& topic, fdds::TypeSupport type,
+                                    const QosPreset& qos) {
+  const std::string type_name = type.get_type_name();
+  auto existing = topics_.find(topic);
+  if (existing != topics_.end()) {
+    if (existing->second->get_type_name() != type_name) {
+      throw std::runtime_error("participant '" + name_ + "': topic '" + topic + "' has type " +
+                               existing->second->get_type_name() + ", not " + type_name);
+    }
+    return existing->second;
+  }
+  if (participant_->find_type(type_name).empty()) {
+    if (type.register_type(participant_) != ReturnCode::RETCODE_OK) {
+      throw std::runtime_error("participant '" + name_ + "': could not register type " + type_name);
+    }
+  }
+  fdds::Topic* created = participant_->create_topic(topic, type_name, topic_qos(qos));
+  if (created == nullptr) {
+    throw std::runtime_error("participant '" + name_ + "': could not create topic '" + topic +
+                             "' of type " + type_name);
+  }
+  topics_.emplace(topic, created);
+  return created;
+}
+
+std::shared_ptr<detail::WriterCore> Participant::create_writer(const std::string& topic,
+                                                               fdds::TypeSupport type,
+                                                               const QosPreset& qos) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  fdds::Topic* dds_topic = topic_for(topic, std::move(type), qos);
+  auto core = std::make_shared<detail::WriterCore>(topic);
+  fdds::StatusMask mask = fdds::StatusMask::publication_matched();
+  mask << fdds::StatusMask::liveliness_lost() << fdds::StatusMask::offered_incompatible_qos();
+  fdds::DataWriter* writer =
+      publisher_->create_datawriter(dds_topic, writer_qos(qos), core.get(), mask);
+  if (writer == nullptr) {
+    throw std::runtime_error("participant '" + name_ + "': could not create a " +
+                             to_string(qos.topic_class) + " writer on '" + topic + "'");
+  }
+  core->attach(writer);
+  writers_.push_back(core);
+  return core;
+}
+
+std::shared_ptr<detail::ReaderCore> Participant::create_reader(const std::string& topic,
+                                                               fdds::TypeSupport type,
+                                                               const QosPreset& qos, WakeMode wake,
+                                                               detail::ReaderCore::DataHook on_data) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  fdds::Topic* dds_topic = topic_for(topic, std::move(type), qos);
+  auto core = std::make_shared<detail::ReaderCore>(topic, wake, std::move(on_data));
+  // The listener is installed at creation, so no early sample or match is missed.
+  fdds::DataReader* reader =
+      subscriber_->create_datareader(dds_topic, reader_qos(qos), core.get(), core->listener_mask());
+  if (reader == nullptr) {
+    throw std::runtime_error("participant '" + name_ + "': could not create a " +
+                             to_string(qos.topic_class) + " reader on '" + topic + "'");
+  }
+  core->attach(reader);
+  readers_.push_back(core);
+  return core;
+}
+
+}  // namespace hil::common::dds

@@ -1,0 +1,223 @@
+#include "hil/common/dds/transport.hpp"
+
+#include <arpa/inet.h>
+
+#include <cstdlib>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/common/Locator.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+namespace hil::common::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace frtps = eprosima::fastrtps::rtps;
+
+namespace {
+
+[[noreturn]] void fail(const TransportOptions& transport, const std::string& what) {
+  throw std::runtime_error("transport profile '" + transport.profile + "': " + what);
+}
+
+bool is_ipv4(const std::string& text) {
+  in_addr address{};
+  return inet_pton(AF_INET, text.c_str(), &address) == 1;
+}
+
+bool is_loopback_ipv4(const std::string& text) { return text.rfind("127.", 0) == 0; }
+
+struct HostPort {
+  std::string host;
+  std::uint32_t port = 0;  // 0: not given
+};
+
+// "a.b.c.d" or "a.b.c.d:port"; `option` names the flag in error messages.
+HostPort parse_host_port(const TransportOptions& transport, const std::string& text,
+                         const std::string& option, bool port_required) {
+  HostPort result;
+  const auto colon = text.rfind(':');
+  result.host = colon == std::string::npos ? text : text.substr(0, colon);
+  if (!is_ipv4(result.host)) {
+    fail(transport, option + " '" + text + "' is not an IPv4 address (a.b.c.d" +
+                        (port_required ? ":port)" : "[:port])"));
+  }
+  if (colon == std::string::npos) {
+    if (port_required) {
+      fail(transport, option + " '" + text + "' has no port (expected a.b.c.d:port)");
+    }
+    return result;
+  }
+  const std::string port_text = text.substr(colon + 1);
+  char* end = nullptr;
+  const long port = std::strtol(port_text.c_str(), &end, 10);
+  if (port_text.empty() || end == nullptr || *end != '\0' || port < 1 || port > 65535) {
+    fail(transport, option + " '" + text + "' has a bad port (1..65535)");
+  }
+  result.port = static_cast<std::uint32_t>(port);
+  return result;
+}
+
+frtps::Locator_t udp_locator(const std::string& address, std::uint32_t port = 0) {
+  frtps::Locator_t locator;
+  locator.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, address);
+  locator.port = port;
+  return locator;
+}
+
+std::shared_ptr<eprosima::fastdds::rtps::UDPv4TransportDescriptor> udp_transport(
+    const std::string& interface_address) {
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList = {interface_address};
+  udp->maxInitialPeersRange = kMaxInitialPeersRange;
+  return udp;
+}
+
+}  // namespace
+
+void add_transport_extra_options(CLI::App& app, TransportExtras& extras) {
+  app.add_option("--peer", extras.peers,
+                 "lan profile: unicast discovery peer a.b.c.d[:port] (repeatable)");
+  app.add_flag("--no-shm", extras.no_shm,
+               "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
+}
+
+TransportOptions transport_from(const hil::common::CommonOptions& options,
+                                const TransportExtras& extras) {
+  TransportOptions transport;
+  transport.profile = options.transport;
+  transport.interface_address = options.interface_address;
+  transport.discovery_server = options.discovery_server;
+  transport.peers = extras.peers;
+  transport.shared_memory = !extras.no_shm;
+  return transport;
+}
+
+fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
+                                           const std::string& participant_name) {
+  if (transport.profile != kLoopbackProfile && transport.profile != kLanProfile &&
+      transport.profile != kDiscoveryServerProfile) {
+    throw std::runtime_error("unknown transport profile '" + transport.profile +
+                             "' (expected loopback, lan or discovery-server)");
+  }
+  if (transport.lease_ms <= 0 || transport.announcement_ms <= 0 ||
+      transport.announcement_ms >= transport.lease_ms) {
+    fail(transport, "participant announcement period must be positive and below the lease");
+  }
+  // Fast DDS turns a SIMPLE participant into a discovery-server client when this is set, which would
+  // make a loopback or lan participant talk to whatever server it names.
+  if (transport.profile != kDiscoveryServerProfile && std::getenv("ROS_DISCOVERY_SERVER") != nullptr) {
+    fail(transport,
+         "the environment variable ROS_DISCOVERY_SERVER is set and would override the profile's "
+         "discovery; unset it or use --transport discovery-server");
+  }
+
+  // Every transport-related field below is set explicitly; nothing is left to the built-in
+  // transports (UDP multicast on every interface) or to XML profiles.
+  fdds::DomainParticipantQos qos;
+  qos.name(participant_name);
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.clear();
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.initialPeersList.clear();
+  builtin.avoid_builtin_multicast = true;
+  builtin.use_WriterLivelinessProtocol = true;
+  qos.wire_protocol().default_multicast_locator_list.clear();
+  qos.wire_protocol().default_unicast_locator_list.clear();  // each transport's own: SHM + UDP
+  auto& discovery = builtin.discovery_config;
+  discovery.leaseDuration = eprosima::fastrtps::Duration_t(transport.lease_ms / 1000,
+      static_cast<std::uint32_t>((transport.lease_ms % 1000) * 1000000));
+  discovery.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(
+      transport.announcement_ms / 1000,
+      static_cast<std::uint32_t>((transport.announcement_ms % 1000) * 1000000));
+
+  if (transport.profile == kLoopbackProfile) {
+    if (transport.shared_memory) {
+      qos.transport().user_transports.push_back(
+          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+    }
+    qos.transport().user_transports.push_back(udp_transport("127.0.0.1"));
+    discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::SIMPLE;
+    // Discovery (metatraffic) always runs over UDP on 127.0.0.1; user data prefers SHM.
+    builtin.metatrafficUnicastLocatorList.push_back(udp_locator("127.0.0.1"));
+    builtin.initialPeersList.push_back(udp_locator("127.0.0.1"));
+    return qos;
+  }
+
+  if (transport.profile == kLanProfile) {
+    if (transport.interface_address.empty()) {
+      fail(transport, "--interface is required (IPv4 address of the interface to use)");
+    }
+    if (!is_ipv4(transport.interface_address)) {
+      fail(transport, "--interface '" + transport.interface_address + "' is not an IPv4 address");
+    }
+    qos.transport().user_transports.push_back(udp_transport(transport.interface_address));
+    discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::SIMPLE;
+    builtin.metatrafficUnicastLocatorList.push_back(udp_locator(transport.interface_address));
+    builtin.initialPeersList.push_back(udp_locator(transport.interface_address));
+    for (const auto& peer : transport.peers) {
+      const HostPort parsed = parse_host_port(transport, peer, "--peer", false);
+      builtin.initialPeersList.push_back(udp_locator(parsed.host, parsed.port));
+    }
+    return qos;
+  }
+
+  // discovery-server: a client of server id 0 at host:port.
+  if (transport.discovery_server.empty()) {
+    fail(transport, "--discovery-server is required (a.b.c.d:port)");
+  }
+  const HostPort server = parse_host_port(transport, transport.discovery_server,
+                                          "--discovery-server", true);
+  std::string interface_address = transport.interface_address;
+  if (interface_address.empty()) {
+    if (!is_loopback_ipv4(server.host)) {
+      fail(transport, "--interface is required when the server (" + transport.discovery_server +
+                          ") is not on 127.0.0.0/8");
+    }
+    interface_address = "127.0.0.1";
+  }
+  if (!is_ipv4(interface_address)) {
+    fail(transport, "--interface '" + interface_address + "' is not an IPv4 address");
+  }
+  qos.transport().user_transports.push_back(udp_transport(interface_address));
+  discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::CLIENT;
+  builtin.metatrafficUnicastLocatorList.push_back(udp_locator(interface_address));
+  eprosima::fastdds::rtps::RemoteServerAttributes remote;
+  if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(0, remote.guidPrefix)) {
+    fail(transport, "cannot compute the GUID prefix of discovery server id 0");
+  }
+  remote.metatrafficUnicastLocatorList.push_back(udp_locator(server.host, server.port));
+  discovery.m_DiscoveryServers.push_back(remote);
+  return qos;
+}
+
+std::string describe(const TransportOptions& transport) {
+  std::ostringstream out;
+  out << "transport '" << transport.profile << "': ";
+  if (transport.profile == kLoopbackProfile) {
+    out << (transport.shared_memory ? "shared memory + " : "")
+        << "UDPv4 on 127.0.0.1, unicast discovery to 127.0.0.1 (participant ids 0.."
+        << kMaxInitialPeersRange - 1 << ")";
+  } else if (transport.profile == kLanProfile) {
+    out << "UDPv4 on " << transport.interface_address << ", unicast discovery to "
+        << transport.interface_address;
+    for (const auto& peer : transport.peers) {
+      out << ", " << peer;
+    }
+  } else {
+    out << "UDPv4 on "
+        << (transport.interface_address.empty() ? "127.0.0.1" : transport.interface_address)
+        << ", discovery-server client of " << transport.discovery_server;
+  }
+  out << ", no multicast, participant lease " << transport.lease_ms << " ms";
+  return out.str();
+}
+
+}  // namespace hil::common::dds
