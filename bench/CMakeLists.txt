@@ -1,1 +1,5 @@
-# placeholder: filled in by the component's owner
+# Benchmarks: each prints its times next to a reference kernel measured in the same run, as a ratio
+# (this machine is shared and noisy). Results and commands: docs/benchmarks.md.
+add_executable(hil-bench-cores cores_bench.cpp)
+target_link_libraries(hil-bench-cores PRIVATE hil::sim benchmark::benchmark hil::warnings)
+target_compile_definitions(hil-bench-cores PRIVATE HIL_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
