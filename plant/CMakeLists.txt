@@ -11,3 +11,4 @@ add_library(hil::plant_core ALIAS hil_plant_core)
 target_include_directories(hil_plant_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(hil_plant_core PUBLIC cxx_std_17)
 target_link_libraries(hil_plant_core PUBLIC Eigen3::Eigen PRIVATE hil::warnings)
+

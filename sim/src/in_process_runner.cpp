@@ -1,30 +1,19 @@
 #include "hil/sim/in_process_runner.hpp"
 
 #include <cmath>
-#include <deque>
+#include "hil/sim/delay_line.hpp"
 
 namespace hil::sim {
 namespace {
 
 constexpr double kRunawayAngleRad = 3.14159265358979323846 / 2.0;
 
-// A link with a delay of N steps: what goes in at step k comes out at step k + N (0 before).
-class DelayLine {
- public:
-  explicit DelayLine(int delay_steps) : buffer_(static_cast<std::size_t>(delay_steps), 0.0) {}
-  double pass(double value) {
-    if (buffer_.empty()) return value;
-    buffer_.push_back(value);
-    const double out = buffer_.front();
-    buffer_.pop_front();
-    return out;
-  }
-
- private:
-  std::deque<double> buffer_;
-};
-
 }  // namespace
+
+bool plant_state_runaway(const plant::State& x) {
+  return !std::isfinite(x.gamma_rad) || !std::isfinite(x.theta_rad) || !std::isfinite(x.q_radps) ||
+         std::fabs(x.gamma_rad) > kRunawayAngleRad || std::fabs(x.theta_rad) > kRunawayAngleRad;
+}
 
 RunOutcome run_in_process(const common::Scenario& scenario,
                           const std::function<void(const common::StepRecord&)>& on_step,
@@ -50,8 +39,7 @@ RunOutcome run_in_process(const common::Scenario& scenario,
     }
     const double t_s = step_time_s(k, dt_ns);
     const plant::State x = plant.state();
-    if (!std::isfinite(x.gamma_rad) || !std::isfinite(x.theta_rad) || !std::isfinite(x.q_radps) ||
-        std::fabs(x.gamma_rad) > kRunawayAngleRad || std::fabs(x.theta_rad) > kRunawayAngleRad) {
+    if (plant_state_runaway(x)) {
       outcome.end_reason =
           "diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k);
       return outcome;

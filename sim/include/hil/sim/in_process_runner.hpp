@@ -32,6 +32,10 @@ RunOutcome run_in_process(const common::Scenario& scenario,
                           const std::function<void(const common::StepRecord&)>& on_step,
                           const std::function<bool()>& should_stop = {});
 
+// The run ends as diverged when the plant state is non-finite or |gamma| or |theta| > 90 deg; the
+// plant node uses the same test.
+bool plant_state_runaway(const plant::State& x);
+
 // t_k in seconds from integer nanoseconds, the same conversion every node uses.
 inline double step_time_s(std::uint64_t step, std::int64_t dt_ns) {
   return static_cast<double>(static_cast<std::int64_t>(step) * dt_ns) * 1e-9;

@@ -1,0 +1,486 @@
+// hil-clock: the clock master of a distributed run (docs/lockstep.md). Publishes the run
+// configuration (durable), waits (bounded) for every required participant to be READY, then
+// publishes tick k only after every required participant acknowledged step k-1; ends the run with
+// TICK_STOP. A participant whose heartbeat stops, that reports ERROR, or that does not finish a
+// step in time ends the run with an error naming it. SIGUSR1 pauses, SIGUSR2 resumes.
+#include <unistd.h>
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <map>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "hil/common/node.hpp"
+
+namespace {
+
+using namespace hil::common;
+namespace hdds = hil::common::dds;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<int> g_pause_request{0};  // +1 pause, -1 resume (set by signal handlers)
+extern "C" void on_pause_signal(int signal_number) {
+  g_pause_request.store(signal_number == SIGUSR1 ? 1 : -1);
+}
+
+struct ClockOptions {
+  NodeOptions node;
+  double rtf = 0.0;
+  double wait_timeout_s = 15.0;
+  double step_timeout_s = 2.0;
+  std::vector<std::string> required = {names::kPlant, names::kActuator, names::kController};
+};
+
+struct PeerView {
+  std::int64_t seen_ns = 0;  // monotonic ns of the last heartbeat
+  hil::LifecycleState state = hil::STATE_STARTING;
+  std::uint64_t run_id = 0;
+  std::string message;
+  std::string host;
+  std::int32_t pid = 0;
+};
+
+std::string state_word(hil::LifecycleState s) {
+  static const char* words[] = {"STARTING", "READY", "RUNNING", "PAUSED", "FINISHED", "ERROR"};
+  const auto i = static_cast<std::size_t>(s);
+  return i < 6 ? words[i] : "?";
+}
+
+class ClockMaster {
+ public:
+  ClockMaster(const ClockOptions& options, const Scenario& scenario,
+              std::shared_ptr<spdlog::logger> log)
+      : options_(options),
+        scenario_(scenario),
+        log_(std::move(log)),
+        steps_(scenario.steps()),
+        dt_ns_(scenario.dt_ns()) {
+    const auto transport = hdds::transport_from(options.node.common, options.node.transport_extras);
+    log_->info("clock: domain {}, {}", options.node.common.domain_id, hdds::describe(transport));
+    participant_ = std::make_unique<hdds::Participant>(transport, options.node.common.domain_id,
+                                                       names::kClock);
+    auto& p = *participant_;
+    std::random_device entropy;
+    run_id_ = (static_cast<std::uint64_t>(entropy()) << 32 | entropy()) ^
+              static_cast<std::uint64_t>(monotonic_ns());
+    if (run_id_ == 0) run_id_ = 1;
+    for (std::size_t i = 0; i < options.required.size(); ++i) index_[options.required[i]] = i;
+    peers_.resize(options.required.size());
+
+    config_writer_ = p.make_writer<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
+                                                                             hdds::durable_qos());
+    tick_writer_ = p.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(topics::kTick,
+                                                                           hdds::per_step_qos(32));
+    status_writer_ = p.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+        topics::kStatus, hdds::status_qos());
+    status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+        topics::kStatus, hdds::status_qos(64),
+        [this](const hil::ParticipantStatus& s, const hdds::SampleInfo&) { on_status(s); });
+    ack_reader_ = p.make_reader<hil::StepAck, hil::StepAckPubSubType>(
+        topics::kAck, hdds::per_step_qos(64),
+        [this](const hil::StepAck& a, const hdds::SampleInfo& info) { on_ack(a, info); });
+
+    status_.participant(names::kClock);
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    status_.host(host);
+    status_.pid(static_cast<std::int32_t>(getpid()));
+    status_.run_id(run_id_);
+    heartbeat_ = std::thread([this] { heartbeat_loop(); });
+  }
+
+  ~ClockMaster() {
+    stop_heartbeat_.store(true);
+    if (heartbeat_.joinable()) heartbeat_.join();
+    participant_.reset();
+  }
+
+  int run() {
+    publish_config();
+    if (!wait_until_ready()) return finish_with_error();
+    log_->info("all {} participants ready; {} steps of {} ns{}", options_.required.size(), steps_,
+               dt_ns_,
+               options_.rtf > 0 ? " at real-time factor " + std::to_string(options_.rtf)
+                                : ", as fast as possible");
+    set_state(hil::STATE_RUNNING, "");
+    start_ns_ = monotonic_ns();
+    {
+      std::lock_guard<std::mutex> lock(step_mutex_);
+      step_started_ns_ = monotonic_ns();
+      publish_tick_locked(hil::TICK_STEP, 0);
+    }
+    return supervise();
+  }
+
+ private:
+  void publish_config() {
+    hil::RunConfig config;
+    config.run_id(run_id_);
+    config.scenario_name(scenario_.name.substr(0, 63));
+    config.scenario_digest(scenario_digest(scenario_));
+    config.scenario_toml(to_toml(scenario_));
+    config.dt_ns(dt_ns_);
+    config.steps(steps_);
+    config.mode(hil::CLOCK_MODE_LOCKSTEP);
+    config.real_time_factor(options_.rtf);
+    for (const auto& name : options_.required) config.required().push_back(name);
+    config_writer_.write(config);
+    log_->info("run {}: scenario {} ({}), required: {}", run_id_, scenario_.name,
+               config.scenario_digest().to_string(), join(options_.required));
+  }
+
+  static std::string join(const std::vector<std::string>& names) {
+    std::string out;
+    for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+    return out;
+  }
+
+  void on_status(const hil::ParticipantStatus& s) {
+    const auto it = index_.find(s.participant().to_string());
+    if (it == index_.end()) return;
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    PeerView& peer = peers_[it->second];
+    // A status of another run (a stale process on this domain) is ignored, except errors before a
+    // participant accepted any run (a refused configuration has run id 0).
+    if (s.run_id() != run_id_ && !(s.run_id() == 0 && s.state() == hil::STATE_ERROR)) {
+      if (s.run_id() != 0) return;
+    }
+    peer.seen_ns = monotonic_ns();
+    peer.state = s.state();
+    peer.run_id = s.run_id();
+    peer.message = s.message().to_string();
+    peer.host = s.host().to_string();
+    peer.pid = s.pid();
+  }
+
+  void on_ack(const hil::StepAck& a, const hdds::SampleInfo& info) {
+    if (a.stamp().run_id() != run_id_) {
+      log_->warn("rejected {} sample from writer {}: run {}, expected {}", topics::kAck,
+                 hdds::writer_guid(info), a.stamp().run_id(), run_id_);
+      return;
+    }
+    const auto it = index_.find(a.participant().to_string());
+    if (it == index_.end()) return;
+    std::lock_guard<std::mutex> lock(step_mutex_);
+    if (finished_ || a.stamp().step() != current_step_) {
+      if (a.stamp().step() != current_step_) {
+        log_->warn("rejected {} sample from {} (writer {}): step {}, expected {}", topics::kAck,
+                   a.participant().to_string(), hdds::writer_guid(info), a.stamp().step(),
+                   current_step_);
+      }
+      return;
+    }
+    if (!a.ok()) {
+      abort_reason_ =
+          a.participant().to_string() + " could not compute step " + std::to_string(current_step_);
+      return;
+    }
+    acked_ |= 1u << it->second;
+    if (acked_ != all_acked()) return;
+    // Step complete.
+    if (current_step_ + 1 >= steps_) {
+      finished_ = true;
+      return;
+    }
+    if (paused_ || options_.rtf > 0) {
+      step_complete_ = true;  // the supervisor publishes the next tick (pacing or pause)
+      return;
+    }
+    publish_tick_locked(hil::TICK_STEP,
+                        current_step_ + 1);  // as fast as possible: from this thread
+  }
+
+  std::uint32_t all_acked() const { return (1u << options_.required.size()) - 1u; }
+
+  // With step_mutex_ held.
+  void publish_tick_locked(hil::TickKind kind, std::uint64_t step) {
+    if (kind == hil::TICK_STEP) {
+      current_step_ = step;
+      acked_ = 0;
+      step_complete_ = false;
+      step_started_ns_ = monotonic_ns();
+      last_step_.store(step);
+    }
+    hil::ClockTick tick;
+    tick.stamp().run_id(run_id_);
+    tick.stamp().step(step);
+    tick.stamp().t_ns(static_cast<std::int64_t>(step) * dt_ns_);
+    tick.kind(kind);
+    tick.dt_ns(dt_ns_);
+    tick.wall_time_ns(monotonic_ns());
+    tick.abort(kind == hil::TICK_STOP && !abort_reason_.empty());
+    tick_writer_.write(tick);
+  }
+
+  bool wait_until_ready() {
+    const auto deadline =
+        Clock::now() +
+        std::chrono::milliseconds(static_cast<std::int64_t>(options_.wait_timeout_s * 1000));
+    auto next_notice = Clock::now() + std::chrono::seconds(1);
+    while (true) {
+      if (Shutdown::requested()) {
+        abort_reason_ = "interrupted while waiting for the participants";
+        return false;
+      }
+      std::vector<std::string> waiting;
+      {
+        std::lock_guard<std::mutex> lock(peers_mutex_);
+        for (std::size_t i = 0; i < peers_.size(); ++i) {
+          const PeerView& peer = peers_[i];
+          if (peer.state == hil::STATE_ERROR && peer.seen_ns != 0) {
+            abort_reason_ = options_.required[i] + " reported an error: " + peer.message;
+            return false;
+          }
+          if (peer.seen_ns == 0) {
+            waiting.push_back(options_.required[i] + " (not seen)");
+          } else if (peer.state != hil::STATE_READY || peer.run_id != run_id_) {
+            waiting.push_back(options_.required[i] + " (" + state_word(peer.state) + ")");
+          }
+        }
+      }
+      const bool matched = tick_writer_.matched_count() >= options_.required.size() &&
+                           ack_reader_.matched_count() >= options_.required.size();
+      if (waiting.empty() && matched) return true;
+      const auto now = Clock::now();
+      if (now >= deadline) {
+        abort_reason_ = "required participants did not become ready within " +
+                        std::to_string(options_.wait_timeout_s) + " s: " +
+                        (waiting.empty() ? std::string("endpoints not matched") : join(waiting));
+        return false;
+      }
+      if (now >= next_notice) {
+        log_->info("waiting for {}",
+                   waiting.empty() ? std::string("endpoint matching") : join(waiting));
+        next_notice = now + std::chrono::seconds(1);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  // The watchdog and, when paced or paused, the ticker. Returns the exit status.
+  int supervise() {
+    const std::int64_t step_timeout_ns = static_cast<std::int64_t>(options_.step_timeout_s * 1e9);
+    const std::int64_t lost_ns = 500'000'000;
+    while (true) {
+      {
+        std::lock_guard<std::mutex> lock(step_mutex_);
+        if (finished_) break;
+        if (!abort_reason_.empty()) break;
+        // Pause and resume.
+        const int request = g_pause_request.exchange(0);
+        if (request > 0 && !paused_) {
+          paused_ = true;
+          publish_tick_locked(hil::TICK_PAUSE, current_step_);
+          set_state(hil::STATE_PAUSED, "");
+          log_->info("paused at step {}", current_step_);
+        } else if (request < 0 && paused_) {
+          paused_ = false;
+          publish_tick_locked(hil::TICK_RESUME, current_step_);
+          set_state(hil::STATE_RUNNING, "");
+          log_->info("resumed at step {}", current_step_);
+          step_started_ns_ = monotonic_ns();
+        }
+        const std::int64_t now = monotonic_ns();
+        if (step_complete_ && !paused_) {
+          const std::uint64_t next = current_step_ + 1;
+          const std::int64_t due =
+              options_.rtf > 0 ? start_ns_ + static_cast<std::int64_t>(static_cast<double>(next) *
+                                                                       static_cast<double>(dt_ns_) /
+                                                                       options_.rtf)
+                               : now;
+          if (now >= due) publish_tick_locked(hil::TICK_STEP, next);
+        } else if (!paused_ && !step_complete_ && now - step_started_ns_ > step_timeout_ns) {
+          std::vector<std::string> missing;
+          for (std::size_t i = 0; i < options_.required.size(); ++i) {
+            if ((acked_ & (1u << i)) == 0u) missing.push_back(options_.required[i]);
+          }
+          abort_reason_ = "step " + std::to_string(current_step_) + " not completed within " +
+                          std::to_string(options_.step_timeout_s) + " s: no acknowledgement from " +
+                          join(missing);
+          break;
+        }
+      }
+      if (Shutdown::requested()) {
+        std::lock_guard<std::mutex> lock(step_mutex_);
+        abort_reason_ = "interrupted by signal " + std::to_string(Shutdown::signal_number());
+        interrupted_ = true;
+        break;
+      }
+      {
+        std::lock_guard<std::mutex> lock(peers_mutex_);
+        const std::int64_t now = monotonic_ns();
+        std::string reason;
+        for (std::size_t i = 0; i < peers_.size() && reason.empty(); ++i) {
+          if (peers_[i].state == hil::STATE_ERROR) {
+            reason = options_.required[i] + " reported an error: " + peers_[i].message;
+          } else if (now - peers_[i].seen_ns > lost_ns) {
+            reason = options_.required[i] + " lost: no heartbeat for " +
+                     std::to_string((now - peers_[i].seen_ns) / 1'000'000) + " ms (pid " +
+                     std::to_string(peers_[i].pid) + " on " + peers_[i].host + ")";
+          }
+        }
+        if (!reason.empty()) {
+          std::lock_guard<std::mutex> step_lock(step_mutex_);
+          if (!finished_) {
+            abort_reason_ = reason;
+            break;
+          }
+        }
+      }
+      // Fine-grained while paced (tick deadlines), coarse otherwise.
+      std::this_thread::sleep_for(options_.rtf > 0 ? std::chrono::microseconds(100)
+                                                   : std::chrono::milliseconds(2));
+    }
+    std::lock_guard<std::mutex> lock(step_mutex_);
+    if (!abort_reason_.empty()) {
+      log_->error("run aborted at step {}: {}", current_step_, abort_reason_);
+      publish_tick_locked(hil::TICK_STOP, current_step_);
+      set_state(hil::STATE_ERROR, abort_reason_);
+      return interrupted_ ? kExitInterrupted : kExitFailure;
+    }
+    const double wall_s = static_cast<double>(monotonic_ns() - start_ns_) * 1e-9;
+    log_->info("run complete: {} steps in {:.3f} s ({:.0f} steps/s)", steps_, wall_s,
+               static_cast<double>(steps_) / wall_s);
+    publish_tick_locked(hil::TICK_STOP, current_step_);
+    set_state(hil::STATE_FINISHED, "");
+    wait_for_finished();
+    return kExitOk;
+  }
+
+  // Gives the participants a bounded moment to see TICK_STOP before this participant disappears.
+  void wait_for_finished() {
+    const auto deadline = Clock::now() + std::chrono::seconds(3);
+    while (Clock::now() < deadline) {
+      bool all = true;
+      {
+        std::lock_guard<std::mutex> lock(peers_mutex_);
+        for (const auto& peer : peers_) all = all && peer.state == hil::STATE_FINISHED;
+      }
+      if (all) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    log_->warn("not every participant reported FINISHED within 3 s of the stop");
+  }
+
+  int finish_with_error() {
+    log_->error("{}", abort_reason_);
+    {
+      std::lock_guard<std::mutex> lock(step_mutex_);
+      publish_tick_locked(hil::TICK_STOP, 0);
+    }
+    set_state(hil::STATE_ERROR, abort_reason_);
+    return Shutdown::requested() ? kExitInterrupted : kExitFailure;
+  }
+
+  void set_state(hil::LifecycleState state, const std::string& message) {
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      status_.state(state);
+      status_.message(message.substr(0, 255));
+    }
+    publish_status();
+  }
+
+  void publish_status() {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.heartbeat(status_.heartbeat() + 1);
+    status_.last_step(last_step_.load());
+    status_.wall_time_ns(monotonic_ns());
+    status_writer_.write(status_);
+  }
+
+  void heartbeat_loop() {
+    while (!stop_heartbeat_.load()) {
+      publish_status();
+      for (int i = 0; i < 10 && !stop_heartbeat_.load(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+
+  const ClockOptions options_;
+  const Scenario& scenario_;
+  std::shared_ptr<spdlog::logger> log_;
+  const std::uint64_t steps_;
+  const std::int64_t dt_ns_;
+  std::uint64_t run_id_ = 0;
+  std::map<std::string, std::size_t> index_;
+  std::unique_ptr<hdds::Participant> participant_;
+  hdds::Writer<hil::RunConfig, hil::RunConfigPubSubType> config_writer_;
+  hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> tick_writer_;
+  hdds::Writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_writer_;
+  hdds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
+  hdds::Reader<hil::StepAck, hil::StepAckPubSubType> ack_reader_;
+
+  std::mutex peers_mutex_;
+  std::vector<PeerView> peers_;
+
+  std::mutex step_mutex_;
+  std::uint64_t current_step_ = 0;
+  std::uint32_t acked_ = 0;
+  bool step_complete_ = false;
+  bool finished_ = false;
+  bool paused_ = false;
+  bool interrupted_ = false;
+  std::int64_t step_started_ns_ = 0;
+  std::int64_t start_ns_ = 0;
+  std::string abort_reason_;
+  std::atomic<std::uint64_t> last_step_{0};
+
+  std::mutex status_mutex_;
+  hil::ParticipantStatus status_;
+  std::atomic<bool> stop_heartbeat_{false};
+  std::thread heartbeat_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hil-clock: the clock master of a distributed lockstep run"};
+  ClockOptions options;
+  add_node_options(app, options.node);
+  app.add_option("--rtf", options.rtf, "real-time factor: 0 = as fast as possible, 1 = real time")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
+  app.add_option("--wait-timeout-s", options.wait_timeout_s,
+                 "how long to wait for the participants")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--step-timeout-s", options.step_timeout_s,
+                 "longest a step may take before the run aborts")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
+  app.add_option("--required", options.required, "participants in the barrier")
+      ->delimiter(',')
+      ->check(
+          CLI::IsMember({names::kPlant, names::kActuator, names::kController, names::kRecorder}))
+      ->capture_default_str();
+  if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
+  auto log =
+      make_logger(names::kClock, options.node.common.log_level, options.node.common.log_file);
+  if (options.node.common.scenario.empty()) {
+    log->error("--scenario is required");
+    return kExitUsage;
+  }
+  std::sort(options.required.begin(), options.required.end());
+  options.required.erase(std::unique(options.required.begin(), options.required.end()),
+                         options.required.end());
+  Shutdown::install();
+  std::signal(SIGUSR1, on_pause_signal);
+  std::signal(SIGUSR2, on_pause_signal);
+  try {
+    const Scenario scenario = load_scenario(options.node.common.scenario);
+    ClockMaster master(options, scenario, log);
+    const int status = master.run();
+    log->info("exit {}", status);
+    return status;
+  } catch (const ScenarioError& e) {
+    log->error("{}", e.what());
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return kExitFailure;
+  }
+}

@@ -1,0 +1,178 @@
+// The runtime every lockstep participant shares (plant, actuator, controller, recorder): its DDS
+// participant, the run configuration handshake, the status heartbeat, the clock's ticks, step
+// acknowledgements, sample checks and the end of the run. The protocol is docs/lockstep.md.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <spdlog/logger.h>
+
+#include "hil/ClockTick.h"
+#include "hil/ClockTickPubSubTypes.h"
+#include "hil/ParticipantStatus.h"
+#include "hil/ParticipantStatusPubSubTypes.h"
+#include "hil/RunConfig.h"
+#include "hil/RunConfigPubSubTypes.h"
+#include "hil/StepAck.h"
+#include "hil/StepAckPubSubTypes.h"
+#include "hil/common/dds/participant.hpp"
+#include "hil/common/process.hpp"
+#include "hil/common/scenario.hpp"
+
+namespace hil::common {
+
+// Participant names and topic names of the testbench (docs/topics.md).
+namespace names {
+inline constexpr const char* kClock = "clock";
+inline constexpr const char* kPlant = "plant";
+inline constexpr const char* kActuator = "actuator";
+inline constexpr const char* kController = "controller";
+inline constexpr const char* kRecorder = "recorder";
+}  // namespace names
+namespace topics {
+inline constexpr const char* kTick = "hil/clock/tick";
+inline constexpr const char* kAck = "hil/clock/ack";
+inline constexpr const char* kRunConfig = "hil/run/config";
+inline constexpr const char* kStatus = "hil/participant/status";
+inline constexpr const char* kPlantState = "hil/plant/state";
+inline constexpr const char* kActuatorCommand = "hil/actuator/command";
+inline constexpr const char* kActuatorOutput = "hil/actuator/output";
+inline constexpr const char* kReference = "hil/controller/reference";
+inline constexpr const char* kDiagnostics = "hil/controller/diagnostics";
+}  // namespace topics
+
+// Timing of the protocol. Heartbeats every 100 ms; a peer silent for `peer_lost` is dead.
+struct NodeTiming {
+  std::chrono::milliseconds heartbeat{100};
+  std::chrono::milliseconds peer_lost{500};
+  std::chrono::milliseconds config_timeout{15000};  // wait for the run configuration
+  std::chrono::milliseconds match_timeout{10000};   // wait for the peers' endpoints
+};
+
+// Command-line options of a node: the common flags plus the transport extras.
+struct NodeOptions {
+  CommonOptions common;
+  dds::TransportExtras transport_extras;
+  double config_timeout_s = 15.0;
+};
+void add_node_options(CLI::App& app, NodeOptions& options);
+
+// Thrown when a node refuses the run (configuration mismatch): exit status 2.
+class RunRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The first difference between two canonical scenario texts, as "key: mine X, run Y" ("" if equal).
+std::string describe_scenario_difference(const std::string& mine, const std::string& run);
+
+class NodeRuntime {
+ public:
+  // Creates the participant (named after the node) from the transport options, the status writer
+  // (heartbeat thread at NodeTiming::heartbeat), and the readers of run config and clock status.
+  NodeRuntime(std::string name, const NodeOptions& options, std::shared_ptr<spdlog::logger> log,
+              NodeTiming timing = {});
+  ~NodeRuntime();
+  NodeRuntime(const NodeRuntime&) = delete;
+  NodeRuntime& operator=(const NodeRuntime&) = delete;
+
+  const std::string& name() const { return name_; }
+  dds::Participant& participant() { return *participant_; }
+  spdlog::logger& log() { return *log_; }
+
+  // Waits (bounded) for the run configuration. If the node was given --scenario, the
+  // configuration's digest must equal the node's own scenario's, else RunRefused naming the first
+  // difference (the status says ERROR with that message). Without --scenario, the configuration's
+  // scenario is used. Throws std::runtime_error on timeout or shutdown.
+  const Scenario& accept_run_config();
+  const Scenario& scenario() const { return scenario_; }
+  std::uint64_t run_id() const { return run_id_; }
+  const hil::RunConfig& run_config() const { return run_config_; }
+
+  // The node's tick handler: runs in the DDS listener thread for every TICK_STEP of this run. Every
+  // runtime reads the ticks anyway: TICK_STOP ends the run (wait_for_end returns), TICK_PAUSE and
+  // TICK_RESUME update the status. Set it before READY.
+  void subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick);
+  // Publishes "step k done" (topic hil/clock/ack).
+  void ack(std::uint64_t step, std::int64_t compute_ns, bool ok = true);
+
+  // Lifecycle state published in the heartbeat (and at once on change).
+  void set_state(hil::LifecycleState state, const std::string& message = "");
+  void set_last_step(std::uint64_t step) { last_step_.store(step); }
+  void count_rejected() { rejected_.fetch_add(1); }
+  std::uint64_t rejected() const { return rejected_.load(); }
+
+  // Checks a received sample's stamp: its run must be this run, and its step `expected_step`
+  // (pass the step the node is computing). On a mismatch logs "rejected <topic> sample from writer
+  // <guid>: <why>", counts it and returns false.
+  bool accept_stamp(const hil::StepStamp& stamp, const char* topic, const dds::SampleInfo& info,
+                    std::optional<std::uint64_t> expected_step);
+  // Logs and counts a rejected sample with a reason (non-finite value, out of range ...).
+  void reject(const char* topic, const dds::SampleInfo& info, const std::string& why);
+
+  // Ends the run with an error: status ERROR with `message`, wait_for_end returns kExitFailure.
+  void fail(const std::string& message);
+  // Blocks until TICK_STOP (exit 0, or 1 if the clock aborted), fail() (1), the clock's heartbeat
+  // lost for NodeTiming::peer_lost after the run started (1), or SIGINT/SIGTERM (130).
+  int wait_for_end();
+  bool ended() const { return ended_.load(); }
+
+ private:
+  void heartbeat_loop();
+  void on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info);
+  void publish_status();
+  void end(int exit_code, const std::string& reason);
+
+  const std::string name_;
+  const NodeOptions options_;
+  const NodeTiming timing_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::unique_ptr<dds::Participant> participant_;
+  dds::Writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_writer_;
+  dds::Writer<hil::StepAck, hil::StepAckPubSubType> ack_writer_;
+  dds::Reader<hil::RunConfig, hil::RunConfigPubSubType> config_reader_;
+  dds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
+  dds::Reader<hil::ClockTick, hil::ClockTickPubSubType> tick_reader_;
+
+  std::function<void(const hil::ClockTick&)> on_tick_;
+
+  Scenario scenario_;
+  hil::RunConfig run_config_;
+  std::atomic<std::uint64_t> run_id_{0};
+
+  std::mutex status_mutex_;
+  hil::ParticipantStatus status_;
+  std::atomic<std::uint64_t> last_step_{0};
+  std::atomic<std::uint64_t> rejected_{0};
+  std::atomic<std::int64_t> clock_seen_ns_{0};  // monotonic ns of the clock's last heartbeat
+
+  std::mutex end_mutex_;
+  std::condition_variable end_changed_;
+  std::atomic<bool> ended_{false};
+  int exit_code_ = 0;
+  std::string end_reason_;
+
+  std::atomic<bool> stop_heartbeat_{false};
+  std::thread heartbeat_thread_;
+};
+
+// The main() of every lockstep node: parses the node flags, makes the named logger, installs the
+// signal handlers, creates the runtime, accepts the run configuration, lets `make_node` build the
+// node (its endpoints; it waits for its peers and throws if they do not come), publishes READY, and
+// waits for the end of the run. The participant is deleted before the node, so no callback outlives
+// it. Exit status: 0 finished, 1 failed, 2 bad flags / bad scenario / refused configuration, 130
+// signal.
+using NodeFactory = std::function<std::shared_ptr<void>(NodeRuntime&, const Scenario&)>;
+int run_node_main(int argc, char** argv, const std::string& name, const std::string& description,
+                  const NodeFactory& make_node);
+
+}  // namespace hil::common

@@ -1,0 +1,381 @@
+#include "hil/common/node.hpp"
+
+#include <unistd.h>
+#include <map>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "hil/common/dds/transport.hpp"
+
+namespace hil::common {
+namespace {
+
+std::string host_name() {
+  char buffer[256] = {};
+  if (gethostname(buffer, sizeof buffer - 1) != 0) return "unknown";
+  return buffer;
+}
+
+std::string state_name(hil::LifecycleState state) {
+  switch (state) {
+    case hil::STATE_STARTING:
+      return "STARTING";
+    case hil::STATE_READY:
+      return "READY";
+    case hil::STATE_RUNNING:
+      return "RUNNING";
+    case hil::STATE_PAUSED:
+      return "PAUSED";
+    case hil::STATE_FINISHED:
+      return "FINISHED";
+    case hil::STATE_ERROR:
+      return "ERROR";
+  }
+  return "?";
+}
+
+// "key = value" lines of a canonical scenario, keyed by "table.key" (lists of tables by index).
+std::vector<std::pair<std::string, std::string>> keyed_lines(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream in(text);
+  std::string line, table;
+  std::map<std::string, int> list_index;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.rfind("[[", 0) == 0) {
+      const std::string name = line.substr(2, line.size() - 4);
+      table = name + "[" + std::to_string(list_index[name]++) + "]";
+    } else if (line[0] == '[') {
+      table = line.substr(1, line.size() - 2);
+    } else if (const auto eq = line.find(" = "); eq != std::string::npos) {
+      out.emplace_back((table.empty() ? "" : table + ".") + line.substr(0, eq),
+                       line.substr(eq + 3));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string describe_scenario_difference(const std::string& mine, const std::string& run) {
+  if (mine == run) return "";
+  const auto a = keyed_lines(mine);
+  const auto b = keyed_lines(run);
+  std::map<std::string, std::string> theirs(b.begin(), b.end());
+  for (const auto& [key, value] : a) {
+    const auto it = theirs.find(key);
+    if (it == theirs.end()) return key + ": mine " + value + ", absent from the run's";
+    if (it->second != value) return key + ": mine " + value + ", run " + it->second;
+  }
+  std::map<std::string, std::string> ours(a.begin(), a.end());
+  for (const auto& [key, value] : b) {
+    if (ours.count(key) == 0u) return key + ": absent from mine, run " + value;
+  }
+  return "the scenario texts differ";
+}
+
+void add_node_options(CLI::App& app, NodeOptions& options) {
+  add_common_options(app, options.common, kAllOptions);
+  dds::add_transport_extra_options(app, options.transport_extras);
+  app.add_option("--config-timeout-s", options.config_timeout_s,
+                 "how long to wait for the run configuration")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+}
+
+NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
+                         std::shared_ptr<spdlog::logger> log, NodeTiming timing)
+    : name_(std::move(name)), options_(options), timing_(timing), log_(std::move(log)) {
+  const dds::TransportOptions transport =
+      dds::transport_from(options.common, options.transport_extras);
+  log_->info("{}: domain {}, {}", name_, options.common.domain_id, dds::describe(transport));
+  participant_ = std::make_unique<dds::Participant>(transport, options.common.domain_id, name_);
+  auto& p = *participant_;
+  status_writer_ = p.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+      topics::kStatus, dds::status_qos());
+  ack_writer_ =
+      p.make_writer<hil::StepAck, hil::StepAckPubSubType>(topics::kAck, dds::per_step_qos(32));
+  config_reader_ = p.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
+                                                                           dds::durable_qos());
+  status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+      topics::kStatus, dds::status_qos(),
+      [this](const hil::ParticipantStatus& status, const dds::SampleInfo&) {
+        if (status.participant().to_string() == names::kClock) clock_seen_ns_.store(monotonic_ns());
+      });
+
+  // Every participant reads the ticks: TICK_STOP ends its run even if it does not step on ticks.
+  tick_reader_ = p.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
+      topics::kTick, dds::per_step_qos(32),
+      [this](const hil::ClockTick& tick, const dds::SampleInfo& info) {
+        on_tick_sample(tick, info);
+      });
+
+  status_.participant(name_);
+  status_.host(host_name());
+  status_.pid(static_cast<std::int32_t>(getpid()));
+  status_.state(hil::STATE_STARTING);
+  status_.mode(hil::MODE_LOCKSTEP);
+  heartbeat_thread_ = std::thread([this] { heartbeat_loop(); });
+}
+
+NodeRuntime::~NodeRuntime() {
+  stop_heartbeat_.store(true);
+  if (heartbeat_thread_.joinable()) heartbeat_thread_.join();
+  publish_status();  // the final state
+  participant_.reset();
+}
+
+void NodeRuntime::publish_status() {
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  status_.run_id(run_id_.load());
+  status_.heartbeat(status_.heartbeat() + 1);
+  status_.last_step(last_step_.load());
+  status_.rejected_samples(rejected_.load());
+  status_.wall_time_ns(monotonic_ns());
+  status_writer_.write(status_);
+}
+
+void NodeRuntime::heartbeat_loop() {
+  while (!stop_heartbeat_.load()) {
+    publish_status();
+    const auto deadline = std::chrono::steady_clock::now() + timing_.heartbeat;
+    while (!stop_heartbeat_.load() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    // The clock's heartbeat, once seen during a run, must keep coming.
+    const std::int64_t seen = clock_seen_ns_.load();
+    hil::LifecycleState state;
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      state = status_.state();
+    }
+    const bool in_run =
+        state == hil::STATE_READY || state == hil::STATE_RUNNING || state == hil::STATE_PAUSED;
+    if (in_run && seen != 0 && !ended_.load()) {
+      const auto age = std::chrono::nanoseconds(monotonic_ns() - seen);
+      if (age > timing_.peer_lost) {
+        fail("lost the clock: no heartbeat for " +
+             std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(age).count()) +
+             " ms");
+      }
+    }
+  }
+}
+
+void NodeRuntime::set_state(hil::LifecycleState state, const std::string& message) {
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    if (status_.state() == state && status_.message().to_string() == message) return;
+    status_.state(state);
+    status_.message(message.substr(0, 255));
+  }
+  log_->debug("state {}{}", state_name(state), message.empty() ? "" : ": " + message);
+  publish_status();
+}
+
+const Scenario& NodeRuntime::accept_run_config() {
+  const auto deadline =
+      std::chrono::steady_clock::now() +
+      std::chrono::milliseconds(static_cast<std::int64_t>(options_.config_timeout_s * 1000));
+  hil::RunConfig config;
+  bool have = false;
+  auto next_notice = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (!have) {
+    if (Shutdown::requested())
+      throw std::runtime_error("interrupted while waiting for the run configuration");
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) {
+      throw std::runtime_error("no run configuration on " + std::string(topics::kRunConfig) +
+                               " within " + std::to_string(options_.config_timeout_s) +
+                               " s (is hil-clock running on domain " +
+                               std::to_string(options_.common.domain_id) + "?)");
+    }
+    if (now >= next_notice) {
+      log_->info("waiting for the run configuration from the clock on domain {}",
+                 options_.common.domain_id);
+      next_notice = now + std::chrono::seconds(2);
+    }
+    config_reader_.wait_for_data(std::chrono::milliseconds(50));
+    dds::SampleInfo info;
+    while (config_reader_.take_next(config, &info)) have = true;
+  }
+
+  Scenario run_scenario;
+  try {
+    run_scenario = parse_scenario(config.scenario_toml(),
+                                  "run configuration " + std::to_string(config.run_id()));
+  } catch (const ScenarioError& e) {
+    const std::string message =
+        std::string("the run configuration's scenario is invalid: ") + e.what();
+    set_state(hil::STATE_ERROR, message);
+    throw RunRefused(message);
+  }
+  if (scenario_digest(run_scenario) != config.scenario_digest().to_string()) {
+    const std::string message = "the run configuration's digest does not match its scenario text";
+    set_state(hil::STATE_ERROR, message);
+    throw RunRefused(message);
+  }
+  if (!options_.common.scenario.empty()) {
+    const Scenario mine = load_scenario(options_.common.scenario);  // ScenarioError: exit 2 in main
+    if (scenario_digest(mine) != config.scenario_digest().to_string()) {
+      const std::string message =
+          "refusing run " + std::to_string(config.run_id()) + ": its scenario differs from " +
+          options_.common.scenario + ": " +
+          describe_scenario_difference(to_toml(mine), config.scenario_toml());
+      set_state(hil::STATE_ERROR, message);
+      throw RunRefused(message);
+    }
+  }
+  scenario_ = std::move(run_scenario);
+  run_config_ = config;
+  run_id_.store(config.run_id());
+  log_->info("run {}: scenario {} ({}), {} steps of {} ns", config.run_id(),
+             config.scenario_name().to_string(), config.scenario_digest().to_string(),
+             config.steps(), config.dt_ns());
+  return scenario_;
+}
+
+void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick) {
+  on_tick_ = std::move(on_tick);  // set before READY; ticks of this run come only after it
+}
+
+void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info) {
+  if (tick.stamp().run_id() != run_id_.load()) {
+    if (run_id_.load() != 0) {
+      reject(topics::kTick, info,
+             "run " + std::to_string(tick.stamp().run_id()) + ", expected " +
+                 std::to_string(run_id_.load()));
+    }
+    return;
+  }
+  switch (tick.kind()) {
+    case hil::TICK_STEP:
+      if (tick.stamp().step() == 0) set_state(hil::STATE_RUNNING);
+      if (on_tick_) on_tick_(tick);
+      break;
+    case hil::TICK_PAUSE:
+      set_state(hil::STATE_PAUSED);
+      break;
+    case hil::TICK_RESUME:
+      set_state(hil::STATE_RUNNING);
+      break;
+    case hil::TICK_STOP:
+      if (tick.abort()) {
+        end(kExitFailure, "the clock aborted the run");
+      } else {
+        end(kExitOk, "");
+      }
+      break;
+  }
+}
+
+void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
+  hil::StepAck a;
+  a.stamp().run_id(run_id_.load());
+  a.stamp().step(step);
+  a.stamp().t_ns(static_cast<std::int64_t>(step) * run_config_.dt_ns());
+  a.participant(name_);
+  a.compute_ns(compute_ns);
+  a.ok(ok);
+  ack_writer_.write(a);
+  last_step_.store(step);
+}
+
+bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
+                               const dds::SampleInfo& info,
+                               std::optional<std::uint64_t> expected_step) {
+  if (stamp.run_id() != run_id_.load()) {
+    reject(
+        topic, info,
+        "run " + std::to_string(stamp.run_id()) + ", expected " + std::to_string(run_id_.load()));
+    return false;
+  }
+  if (expected_step && stamp.step() != *expected_step) {
+    reject(topic, info,
+           "step " + std::to_string(stamp.step()) + ", expected " + std::to_string(*expected_step));
+    return false;
+  }
+  if (stamp.t_ns() != static_cast<std::int64_t>(stamp.step()) * run_config_.dt_ns()) {
+    reject(topic, info, "t_ns " + std::to_string(stamp.t_ns()) + " is not step x dt");
+    return false;
+  }
+  return true;
+}
+
+void NodeRuntime::reject(const char* topic, const dds::SampleInfo& info, const std::string& why) {
+  rejected_.fetch_add(1);
+  log_->warn("rejected {} sample from writer {}: {}", topic, dds::writer_guid(info), why);
+}
+
+void NodeRuntime::end(int exit_code, const std::string& reason) {
+  {
+    std::lock_guard<std::mutex> lock(end_mutex_);
+    if (ended_.load()) return;
+    exit_code_ = exit_code;
+    end_reason_ = reason;
+    ended_.store(true);
+  }
+  if (exit_code == kExitOk) {
+    set_state(hil::STATE_FINISHED);
+  } else {
+    set_state(hil::STATE_ERROR, reason);
+    if (!reason.empty()) log_->error("{}", reason);
+  }
+  end_changed_.notify_all();
+}
+
+void NodeRuntime::fail(const std::string& message) {
+  end(kExitFailure, message);
+}
+
+int NodeRuntime::wait_for_end() {
+  std::unique_lock<std::mutex> lock(end_mutex_);
+  while (!ended_.load()) {
+    end_changed_.wait_for(lock, std::chrono::milliseconds(50));
+    if (!ended_.load() && Shutdown::requested()) {
+      lock.unlock();
+      end(kExitInterrupted, "interrupted by signal " + std::to_string(Shutdown::signal_number()));
+      lock.lock();
+    }
+  }
+  return exit_code_;
+}
+
+int run_node_main(int argc, char** argv, const std::string& name, const std::string& description,
+                  const NodeFactory& make_node) {
+  CLI::App app{description};
+  NodeOptions options;
+  add_node_options(app, options);
+  if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
+  auto log = make_logger(name, options.common.log_level, options.common.log_file);
+  Shutdown::install();
+  int status = kExitFailure;
+  std::unique_ptr<NodeRuntime> runtime;
+  std::shared_ptr<void> node;
+  try {
+    runtime = std::make_unique<NodeRuntime>(name, options, log);
+    const Scenario& scenario = runtime->accept_run_config();
+    node = make_node(*runtime, scenario);
+    runtime->set_state(hil::STATE_READY);
+    log->info("ready");
+    status = runtime->wait_for_end();
+  } catch (const ScenarioError& e) {
+    log->error("{}", e.what());
+    if (runtime) runtime->set_state(hil::STATE_ERROR, e.what());
+    status = kExitUsage;
+  } catch (const RunRefused& e) {
+    log->error("{}", e.what());
+    status = kExitUsage;
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    if (runtime) runtime->set_state(hil::STATE_ERROR, e.what());
+    status = Shutdown::requested() ? kExitInterrupted : kExitFailure;
+  }
+  runtime.reset();  // deletes the participant and its endpoints: no callback runs after this
+  node.reset();
+  log->info("exit {}", status);
+  return status;
+}
+
+}  // namespace hil::common

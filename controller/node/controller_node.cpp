@@ -1,0 +1,176 @@
+// hil-controller: the control law (controller core) as a lockstep participant (docs/lockstep.md).
+// Computes u_k when it has both tick k and PlantState k; publishes ActuatorCommand k, Reference k
+// and ControllerDiagnostics k, then acks k. The core's guard keeps every command finite.
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "hil/ActuatorCommand.h"
+#include "hil/ActuatorCommandPubSubTypes.h"
+#include "hil/ControllerDiagnostics.h"
+#include "hil/ControllerDiagnosticsPubSubTypes.h"
+#include "hil/PlantState.h"
+#include "hil/PlantStatePubSubTypes.h"
+#include "hil/Reference.h"
+#include "hil/ReferencePubSubTypes.h"
+#include "hil/common/node.hpp"
+#include "hil/sim/in_process_runner.hpp"
+
+namespace {
+
+using namespace hil::common;
+namespace hdds = hil::common::dds;
+
+class ControllerNode {
+ public:
+  ControllerNode(NodeRuntime& runtime, const Scenario& scenario)
+      : rt_(runtime),
+        controller_(make_controller(scenario)),
+        reference_(scenario.reference),
+        dt_ns_(scenario.dt_ns()),
+        dt_s_(static_cast<double>(dt_ns_) * 1e-9) {
+    auto& p = rt_.participant();
+    command_writer_ = p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
+        topics::kActuatorCommand, hdds::per_step_qos());
+    reference_writer_ = p.make_writer<hil::Reference, hil::ReferencePubSubType>(
+        topics::kReference, hdds::per_step_qos());
+    diagnostics_writer_ =
+        p.make_writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
+            topics::kDiagnostics, hdds::per_step_qos());
+    state_reader_ = p.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
+        topics::kPlantState, hdds::per_step_qos(),
+        [this](const hil::PlantState& state, const hdds::SampleInfo& info) {
+          on_state(state, info);
+        });
+    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); });
+  }
+
+  bool wait_for_peers(std::chrono::milliseconds timeout) {
+    bool recorder = false;
+    for (const auto& name : rt_.run_config().required()) {
+      if (name.to_string() == names::kRecorder) recorder = true;
+    }
+    const std::size_t command_readers = recorder ? 2 : 1;
+    return command_writer_.wait_for_matched(command_readers, timeout) &&
+           (!recorder || (reference_writer_.wait_for_matched(1, timeout) &&
+                          diagnostics_writer_.wait_for_matched(1, timeout))) &&
+           state_reader_.wait_for_matched(1, timeout);
+  }
+
+ private:
+  void on_tick(const hil::ClockTick& tick) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_tick_ || tick.stamp().step() > latest_tick_) {
+      latest_tick_ = tick.stamp().step();
+      have_tick_ = true;
+    }
+    compute_ready_steps();
+  }
+
+  void on_state(const hil::PlantState& state, const hdds::SampleInfo& info) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!rt_.accept_stamp(state.stamp(), topics::kPlantState, info, next_step_)) return;
+    for (const double v : {state.gamma_rad(), state.theta_rad(), state.q_radps()}) {
+      if (!std::isfinite(v) || std::fabs(v) > kMaxAngleRad) {
+        rt_.reject(topics::kPlantState, info,
+                   "non-finite or out-of-range state value " + std::to_string(v));
+        return;
+      }
+    }
+    state_ = state;
+    have_state_ = true;
+    compute_ready_steps();
+  }
+
+  // Step k runs when tick k and PlantState k are both here (in either order).
+  void compute_ready_steps() {
+    if (!have_state_ || !have_tick_ || latest_tick_ < next_step_) return;
+    const auto start = monotonic_ns();
+    const std::uint64_t k = next_step_++;
+    have_state_ = false;
+    const double t_s = hil::sim::step_time_s(k, dt_ns_);
+    hil::controller::Measurement m{};
+    m.t_s = t_s;
+    m.gamma_rad = state_.gamma_rad();
+    m.theta_rad = state_.theta_rad();
+    m.q_radps = state_.q_radps();
+    m.reference = hil::controller::reference_at(reference_, t_s);
+    const double u = controller_->step(m, dt_s_);
+    const hil::controller::Diagnostics& d = controller_->diagnostics();
+
+    hil::ActuatorCommand command;
+    command.stamp(state_.stamp());
+    command.u_rad(u);
+    command.guard_flags(d.guard_flags);
+    command_writer_.write(command);
+
+    hil::Reference reference;
+    reference.stamp(state_.stamp());
+    reference.gamma_d_rad(m.reference.gamma_d_rad);
+    reference.gamma_d_dot_radps(m.reference.gamma_d_dot_radps);
+    reference.gamma_d_ddot_radps2(m.reference.gamma_d_ddot_radps2);
+    reference_writer_.write(reference);
+
+    hil::ControllerDiagnostics diag;
+    diag.stamp(state_.stamp());
+    diag.e1_rad(d.e1_rad);
+    diag.e2_rad(d.e2_rad);
+    diag.e3_radps(d.e3_radps);
+    diag.alpha1_rad(d.alpha1_rad);
+    diag.alpha2_radps(d.alpha2_radps);
+    diag.alpha2f_rad(d.alpha2f_rad);
+    diag.alpha3f_radps(d.alpha3f_radps);
+    diag.alpha2f_dot_radps(d.alpha2f_dot_radps);
+    diag.alpha3f_dot_radps2(d.alpha3f_dot_radps2);
+    diag.w1_norm(d.w1_norm);
+    diag.w2_norm(d.w2_norm);
+    diag.w3_norm(d.w3_norm);
+    diag.delta_hat1(d.delta_hat1);
+    diag.delta_hat2(d.delta_hat2);
+    diag.delta_hat3(d.delta_hat3);
+    diag.zeta(d.zeta);
+    diag.nussbaum(d.nussbaum);
+    diag.u_unguarded_rad(d.u_unguarded_rad);
+    diag.u_rad(d.u_rad);
+    diag.guard_flags(d.guard_flags);
+    const std::int64_t compute_ns = monotonic_ns() - start;
+    diag.compute_ns(compute_ns);
+    diagnostics_writer_.write(diag);
+    rt_.ack(k, compute_ns);
+  }
+
+  static constexpr double kMaxAngleRad = 3.14159265358979323846 / 2.0;
+
+  NodeRuntime& rt_;
+  std::unique_ptr<hil::controller::Controller> controller_;
+  const hil::controller::ReferenceParams reference_;
+  const std::int64_t dt_ns_;
+  const double dt_s_;
+  hdds::Writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_writer_;
+  hdds::Writer<hil::Reference, hil::ReferencePubSubType> reference_writer_;
+  hdds::Writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>
+      diagnostics_writer_;
+  hdds::Reader<hil::PlantState, hil::PlantStatePubSubType> state_reader_;
+  std::mutex mutex_;
+  std::uint64_t next_step_ = 0;
+  std::uint64_t latest_tick_ = 0;
+  bool have_tick_ = false;
+  bool have_state_ = false;
+  hil::PlantState state_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return run_node_main(
+      argc, argv, names::kController, "hil-controller: the control law as a lockstep participant",
+      [](NodeRuntime& rt, const Scenario& scenario) {
+        auto node = std::make_unique<ControllerNode>(rt, scenario);
+        if (!node->wait_for_peers(std::chrono::seconds(10))) {
+          throw std::runtime_error("peers did not match within 10 s (plant on " +
+                                   std::string(topics::kPlantState) + ", actuator on " +
+                                   std::string(topics::kActuatorCommand) + ")");
+        }
+        return std::shared_ptr<void>(std::move(node));
+      });
+}
