@@ -97,6 +97,7 @@ void MetricsAccumulator::add(const StepRecord& r) {
     delta_rate_max_ = std::max(delta_rate_max_, change / dt_s_);
   }
   zeta_max_ = std::max(zeta_max_, r.zeta);
+  if (r.guard_flags != 0u) ++guard_steps_total_;
   zeta_last_ = r.zeta;
   const bool in_window = r.t_s >= eval_start_s_ - 1e-12 && r.t_s <= eval_end_s_ + 1e-12;
   if (in_window) {
@@ -155,6 +156,7 @@ nlohmann::json MetricsAccumulator::finish(double wall_time_s, bool complete,
   m["zeta_max"] = zeta_max_;
   m["zeta_final"] = zeta_last_;
   m["guard_steps"] = guard_steps_;
+  m["guard_steps_total"] = guard_steps_total_;
   m["dead_band_fraction"] = fraction(dead_band_steps_);
   m["backlash_hold_fraction"] = fraction(backlash_hold_steps_);
   m["saturated_fraction"] = fraction(saturated_steps_);
