@@ -1,0 +1,127 @@
+// The recorder of a distributed run: participant "recorder" in the lockstep barrier. It subscribes
+// the five per-step topics, assembles one StepRecord per step exactly as the in-process runner does
+// (sim/src/in_process_runner.cpp), streams it to timeseries.csv and the metrics, and acknowledges the
+// step only after its row is written. It also follows every participant's status (for the
+// launcher's "waiting for ..." and error messages).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <fastdds/rtps/common/InstanceHandle.h>
+
+#include "hil/ActuatorCommandPubSubTypes.h"
+#include "hil/ActuatorOutputPubSubTypes.h"
+#include "hil/ControllerDiagnosticsPubSubTypes.h"
+#include "hil/ParticipantStatusPubSubTypes.h"
+#include "hil/PlantStatePubSubTypes.h"
+#include "hil/ReferencePubSubTypes.h"
+#include "hil/common/node.hpp"
+#include "hil/common/run_record.hpp"
+
+namespace hil::launcher {
+
+// Reader depth of the recorder's per-step readers. Lockstep bounds what is in flight per topic: the
+// recorder acknowledges step k only when it holds all five samples of k, and the clock ticks k + 1
+// only after that, so at most two samples per topic are unread at a time (PlantState k + 1 leaves
+// the plant with its ack of k). The listener takes every sample as it arrives. 16 leaves room for
+// stray writers (a monitor, an injector) on the same non-keyed topic without evicting the plant's
+// sample; the writers' own keep-last depth (8) is the real bound on the path.
+inline constexpr std::int32_t kRecorderReaderDepth = 16;
+
+// What the recorder knows about another participant from its ParticipantStatus.
+struct PeerStatus {
+  hil::LifecycleState state = hil::STATE_STARTING;
+  std::uint64_t run_id = 0;
+  std::uint64_t last_step = 0;
+  std::uint64_t rejected = 0;
+  std::int32_t pid = 0;
+  std::string host;
+  std::string message;
+  std::int64_t seen_ns = 0;  // launcher's monotonic ns of the last heartbeat
+};
+
+class Recorder {
+ public:
+  // Creates the readers on the runtime's participant at once (so matching runs while the other
+  // processes start) and opens `run_dir`/timeseries.csv.
+  Recorder(common::NodeRuntime& runtime, const common::Scenario& scenario, const std::string& run_dir);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  // The participant's whole life: accept the run configuration, wait (bounded) for the writers of
+  // the five topics, READY, record, until the run ends. Returns the runtime's exit status
+  // (0 finished, 1 failed, 2 refused, 130 interrupted); `error` says why when not 0.
+  int run(std::chrono::milliseconds match_timeout, std::string& error);
+
+  std::uint64_t steps_recorded() const { return next_step_.load(); }
+  std::uint64_t steps_expected() const { return steps_; }
+  std::uint64_t rejected() const { return runtime_.rejected(); }
+  bool complete() const { return next_step_.load() >= steps_; }
+  std::int64_t tick0_ns() const { return tick0_ns_.load(); }          // 0 if no tick yet
+  std::int64_t last_step_ns() const { return last_step_ns_.load(); }  // when the last row was written
+  std::uint64_t last_tick() const { return last_tick_.load(); }
+
+  // Flushes the time series (the main thread calls it periodically, so the file grows visibly).
+  void flush();
+  // Flushes and closes the time series; no step is recorded after this.
+  void close();
+
+  std::map<std::string, PeerStatus> peers() const;
+  const common::MetricsAccumulator& metrics() const { return metrics_; }
+
+ private:
+  enum Topic : unsigned { kState = 0, kCommand, kOutput, kReference, kDiagnostics, kTopicCount };
+  static constexpr std::uint64_t kWindow = 8;
+  struct Slot {
+    std::uint64_t step = ~0ull;
+    unsigned mask = 0;
+    hil::PlantState state;
+    hil::ActuatorCommand command;
+    hil::ActuatorOutput output;
+    hil::Reference reference;
+    hil::ControllerDiagnostics diagnostics;
+  };
+
+  // Checks run, writer and step; returns the slot to fill or nullptr (the sample is rejected).
+  Slot* admit(Topic topic, const hil::StepStamp& stamp, const common::dds::SampleInfo& info);
+  void complete_steps();  // with mutex_ held
+  void on_status(const hil::ParticipantStatus& status);
+
+  common::NodeRuntime& runtime_;
+  const common::Scenario scenario_;
+  const std::int64_t dt_ns_;
+  const std::uint64_t steps_;
+
+  mutable std::mutex mutex_;
+  std::unique_ptr<common::TimeSeriesWriter> series_;
+  common::MetricsAccumulator metrics_;
+  common::StepRecord record_;
+  std::array<Slot, kWindow> slots_;
+  std::array<std::optional<eprosima::fastrtps::rtps::InstanceHandle_t>, kTopicCount> writers_;
+  std::atomic<std::uint64_t> next_step_{0};
+  std::atomic<std::int64_t> tick0_ns_{0};
+  std::atomic<std::int64_t> last_step_ns_{0};
+  std::atomic<std::uint64_t> last_tick_{0};
+  std::string write_error_;
+
+  mutable std::mutex peers_mutex_;
+  std::map<std::string, PeerStatus> peers_;
+
+  common::dds::Reader<hil::PlantState, hil::PlantStatePubSubType> state_reader_;
+  common::dds::Reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_reader_;
+  common::dds::Reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_reader_;
+  common::dds::Reader<hil::Reference, hil::ReferencePubSubType> reference_reader_;
+  common::dds::Reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType> diagnostics_reader_;
+  common::dds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
+};
+
+}  // namespace hil::launcher

@@ -1,0 +1,65 @@
+// Process supervision for hil-run: child processes in their own process groups (so a terminal's
+// Ctrl-C reaches only the launcher, which forwards SIGTERM), a parent-death signal in every child
+// (no orphans if the launcher itself dies), bounded reaping, and the Fast DDS shared-memory files a
+// killed process leaves in /dev/shm.
+#pragma once
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace hil::launcher {
+
+struct Child {
+  std::string name;            // participant name: clock, plant, actuator, controller
+  std::vector<std::string> argv;  // argv[0] is the executable's path
+  std::string console_path;    // stdout + stderr of the child (Fast DDS's own messages, crashes)
+  pid_t pid = -1;              // also the process group id
+  bool running = false;
+  int exit_status = -1;        // exit code, or 128 + signal if killed
+  int term_signal = 0;         // signal that killed it, 0 if it exited
+  long max_rss_kb = 0;         // peak resident set size (wait4 ru_maxrss)
+  std::int64_t start_ns = 0;   // CLOCK_MONOTONIC
+  std::int64_t exit_ns = 0;
+};
+
+// Forks and execs `child.argv` in a new process group (pgid = pid), stdin from /dev/null, stdout and
+// stderr appended to `child.console_path`, with PR_SET_PDEATHSIG = SIGTERM. Throws
+// std::runtime_error naming the executable if fork or exec fails (exec errors are reported back
+// through a close-on-exec pipe, so a missing executable is an error here, not a silent exit 127).
+void spawn(Child& child);
+
+// Reaps the child if it has exited (non-blocking). Returns true if it exited in this call.
+bool poll(Child& child);
+
+// Sends `signal_number` to the child's whole process group (no-op if it is not running).
+void signal_group(const Child& child, int signal_number);
+
+// "exit 0", "exit 1", "killed by SIGKILL".
+std::string describe_exit(const Child& child);
+
+// The last `count` lines of a text file ("" if it cannot be read).
+std::string tail_lines(const std::string& path, std::size_t count);
+
+// The directory of the running executable (/proc/self/exe).
+std::string executable_dir();
+
+// --- Fast DDS shared-memory files --------------------------------------------------------------
+// Names (not paths) in /dev/shm that Fast DDS creates: fastrtps_*, sem.fastrtps_*, fast_datasharing_*.
+std::set<std::string> dds_shm_files(const std::string& shm_dir = "/dev/shm");
+// Names of files under `shm_dir` that a live process has open (/proc/*/fd) or mapped (/proc/*/maps).
+std::set<std::string> shm_files_in_use(const std::string& shm_dir = "/dev/shm");
+// Removes the Fast DDS files that are not in `before` and are used by no live process. Returns the
+// names removed.
+std::vector<std::string> remove_stale_dds_shm(const std::set<std::string>& before,
+                                              const std::string& shm_dir = "/dev/shm");
+
+// A domain id in 1..200 (domain_id_for_seed(seed + i), first i that fits) for which no Fast DDS
+// shared-memory port file (fastrtps_port<N>, N in the domain's RTPS port range) exists: another
+// run on this host, even in another network namespace, would share those ports.
+int pick_free_domain(std::uint64_t seed, const std::string& shm_dir = "/dev/shm");
+
+}  // namespace hil::launcher

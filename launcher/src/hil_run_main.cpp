@@ -1,0 +1,602 @@
+// hil-run: starts a scenario's processes on this machine (hil-clock, hil-plant, hil-actuator,
+// hil-controller), records the run in-process as participant "recorder", waits, and collects the run
+// folder (the same format as hil-sim's). docs/running-distributed.md.
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <spdlog/sinks/sink.h>
+#include <spdlog/spdlog.h>
+
+#include "hil/common/dds/domain.hpp"
+#include "hil/common/node.hpp"
+#include "hil/common/process.hpp"
+#include "hil/common/run_record.hpp"
+#include "hil/common/scenario.hpp"
+#include "hil/launcher/recorder.hpp"
+#include "hil/launcher/supervisor.hpp"
+
+#ifndef HIL_DEFAULT_SCENARIO
+#define HIL_DEFAULT_SCENARIO "scenarios/example9-deadzone.toml"
+#endif
+
+namespace {
+
+using namespace hil;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kNodeNames[] = {common::names::kPlant, common::names::kActuator,
+                                      common::names::kController};
+
+struct Options {
+  std::string scenario_path;
+  std::string out_dir;
+  std::vector<std::string> external;
+  std::vector<std::string> overrides;
+  double rtf = 0.0;
+  bool rtf_given = false;
+  int domain = -1;
+  bool no_figures = false;
+  bool quiet = false;
+  bool progress = false;
+  std::string log_level = "info";
+  double wait_timeout_s = 15.0;
+  double step_timeout_s = 2.0;
+  std::string transport = "loopback";
+  std::string interface_address;
+  std::vector<std::string> peers;
+  bool no_shm = false;
+};
+
+std::string default_scenario() {
+  if (fs::exists(HIL_DEFAULT_SCENARIO)) return HIL_DEFAULT_SCENARIO;
+  return "scenarios/example9-deadzone.toml";
+}
+
+// "%.4g" for people, "%.17g" (exact) for command lines.
+std::string format_number(double value, bool exact = false) {
+  char buffer[64];
+  if (exact) std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  else std::snprintf(buffer, sizeof buffer, "%.4g", value);
+  return buffer;
+}
+std::string format_mb(double kb) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.1f", kb / 1024.0);
+  return buffer;
+}
+
+std::string shell_quote(const std::string& arg) {
+  if (!arg.empty() && arg.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                            "0123456789-_./:=,+@") == std::string::npos) {
+    return arg;
+  }
+  std::string quoted = "'";
+  for (const char c : arg) {
+    if (c == '\'') quoted += "'\\''";
+    else quoted += c;
+  }
+  return quoted + "'";
+}
+
+std::string join_command(const std::vector<std::string>& argv) {
+  std::string line;
+  for (const auto& arg : argv) {
+    if (!line.empty()) line += ' ';
+    line += shell_quote(arg);
+  }
+  return line;
+}
+
+long self_vm_hwm_kb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  }
+  return 0;
+}
+
+const char* state_name(hil::LifecycleState state) {
+  switch (state) {
+    case hil::STATE_STARTING: return "STARTING";
+    case hil::STATE_READY: return "READY";
+    case hil::STATE_RUNNING: return "RUNNING";
+    case hil::STATE_PAUSED: return "PAUSED";
+    case hil::STATE_FINISHED: return "FINISHED";
+    case hil::STATE_ERROR: return "ERROR";
+  }
+  return "?";
+}
+
+void print_summary(const nlohmann::json& m) {
+  auto number = [&](const char* key) -> std::string {
+    if (!m.contains(key) || m[key].is_null()) return "n/a";
+    return format_number(m[key].get<double>());
+  };
+  std::printf("%-28s %s\n", "scenario", m["scenario"].get<std::string>().c_str());
+  std::printf("%-28s %s\n", "law", m["law"].get<std::string>().c_str());
+  std::printf("%-28s %s\n", "mode", "distributed");
+  std::printf("%-28s %s\n", "end", m["end_reason"].get<std::string>().c_str());
+  for (const char* key :
+       {"tracking_rms_deg", "tracking_max_deg", "u_max_abs_deg", "delta_max_abs_deg",
+        "delta_rate_max_degps", "zeta_max", "dead_band_fraction", "backlash_hold_fraction",
+        "saturated_fraction", "sim_time_s", "wall_time_s", "real_time_factor", "steps_per_s",
+        "startup_s"}) {
+    std::printf("%-28s %s\n", key, number(key).c_str());
+  }
+  std::printf("%-28s %llu\n", "steps",
+              static_cast<unsigned long long>(m["steps"].get<std::uint64_t>()));
+  std::printf("%-28s %llu\n", "guard_steps",
+              static_cast<unsigned long long>(m["guard_steps"].get<std::uint64_t>()));
+  std::printf("\n%-12s %8s  %-20s %10s %9s\n", "process", "pid", "exit", "max RSS MB", "rejected");
+  for (const auto& [name, p] : m["processes"].items()) {
+    const std::string pid = p["pid"].is_null() ? "-" : std::to_string(p["pid"].get<long>());
+    const std::string rss =
+        p["max_rss_kb"].is_null() ? "-" : format_mb(p["max_rss_kb"].get<double>());
+    const std::string rejected =
+        p["rejected_samples"].is_null() ? "-" : std::to_string(p["rejected_samples"].get<std::uint64_t>());
+    std::printf("%-12s %8s  %-20s %10s %9s\n", name.c_str(), pid.c_str(),
+                p["exit"].get<std::string>().c_str(), rss.c_str(), rejected.c_str());
+  }
+}
+
+void remove_previous_outputs(const std::string& dir) {
+  std::error_code ec;
+  for (const char* file : {"metrics.json", "timeseries.csv", "figures.gp", "fig1_tracking.png",
+                           "fig2_theta_q.png", "fig3_control.png", "fig5_adaptive.png",
+                           "hil-run.log"}) {
+    fs::remove(fs::path(dir) / file, ec);
+  }
+  for (const char* name : {"clock", "plant", "actuator", "controller", "recorder"}) {
+    fs::remove(fs::path(dir) / (std::string(name) + ".log"), ec);
+    fs::remove(fs::path(dir) / (std::string(name) + ".stderr"), ec);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::int64_t launcher_start_ns = common::monotonic_ns();
+  CLI::App app{"hil-run: run a scenario distributed over DDS (hil-clock, hil-plant, hil-actuator, "
+               "hil-controller and a recorder), and write its run folder"};
+  Options opt;
+  app.add_option("scenario", opt.scenario_path,
+                 "scenario file (TOML); default " + default_scenario());
+  app.add_option("--out,-o", opt.out_dir, "run folder to write (default: runs/<name>)");
+  app.add_option("--external", opt.external,
+                 "do not start this participant: it is run by hand, here or on another machine "
+                 "(repeatable)")
+      ->check(CLI::IsMember({"plant", "actuator", "controller"}));
+  app.add_option("--set", opt.overrides,
+                 "override a scenario key: KEY=VALUE (repeatable), e.g. run.duration_s=100");
+  auto* rtf_option = app.add_option("--rtf", opt.rtf, "real-time factor of the lockstep clock (0 = as fast as possible)")
+                         ->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--domain", opt.domain, "DDS domain id (default: a free one picked for this run)")
+      ->check(CLI::Range(0, 232));
+  app.add_flag("--no-figures", opt.no_figures, "skip the gnuplot figures");
+  app.add_flag("--quiet,-q", opt.quiet, "only warnings, errors and the summary");
+  app.add_flag("--progress", opt.progress, "show progress even if stderr is not a terminal");
+  app.add_option("--log-level", opt.log_level, "log level of every process")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  app.add_option("--wait-timeout-s", opt.wait_timeout_s,
+                 "how long the clock waits for every participant to be READY")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--step-timeout-s", opt.step_timeout_s, "a step not acknowledged within this ends the run")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
+  app.add_option("--transport", opt.transport, "transport profile of every process")
+      ->check(CLI::IsMember({"loopback", "lan", "discovery-server"}))
+      ->capture_default_str();
+  app.add_option("--interface", opt.interface_address, "lan profile: IPv4 address of the interface");
+  app.add_option("--peer", opt.peers, "lan profile: unicast discovery peer a.b.c.d[:port] (repeatable)");
+  app.add_flag("--no-shm", opt.no_shm, "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
+  if (const int status = common::parse_command_line(app, argc, argv); status >= 0) return status;
+  opt.rtf_given = rtf_option->count() > 0;
+  if (opt.scenario_path.empty()) opt.scenario_path = default_scenario();
+
+  auto log = common::make_logger("hil-run", opt.log_level);
+  // Load the scenario before anything is started: a bad file starts nothing.
+  common::Scenario scenario;
+  try {
+    scenario = common::load_scenario(opt.scenario_path, opt.overrides);
+  } catch (const common::ScenarioError& e) {
+    log->error("{}", e.what());
+    return common::kExitUsage;
+  } catch (const std::exception& e) {
+    log->error("{}: {}", opt.scenario_path, e.what());
+    return common::kExitUsage;
+  }
+  if (opt.out_dir.empty()) opt.out_dir = "runs/" + scenario.name;
+  std::error_code ec;
+  fs::create_directories(opt.out_dir, ec);
+  if (ec) {
+    log->error("{}: cannot create the run folder: {}", opt.out_dir, ec.message());
+    return common::kExitFailure;
+  }
+  const std::string run_dir = fs::absolute(opt.out_dir).lexically_normal().string();
+  remove_previous_outputs(run_dir);
+  const std::string scenario_file = run_dir + "/scenario.toml";
+  common::write_file_atomic(scenario_file, common::to_toml(scenario));
+
+  // The launcher's own log: terminal and RUN/hil-run.log.
+  spdlog::drop("hil-run");
+  log = common::make_logger("hil-run", opt.log_level, run_dir + "/hil-run.log");
+  log->flush_on(spdlog::level::info);
+  if (opt.quiet) log->sinks().front()->set_level(spdlog::level::warn);
+  common::Shutdown::install();
+  ::signal(SIGPIPE, SIG_IGN);
+
+  const std::set<std::string> shm_before = launcher::dds_shm_files();
+  const int domain = opt.domain >= 0
+                         ? opt.domain
+                         : launcher::pick_free_domain(static_cast<std::uint64_t>(::getpid()) ^
+                                                      static_cast<std::uint64_t>(launcher_start_ns / 1000));
+  const std::set<std::string> external(opt.external.begin(), opt.external.end());
+  const std::string bin = launcher::executable_dir();
+  const bool show_progress = !opt.quiet && (opt.progress || ::isatty(STDERR_FILENO) != 0);
+
+  std::vector<std::string> transport_args = {"--domain", std::to_string(domain), "--transport",
+                                             opt.transport};
+  if (!opt.interface_address.empty()) {
+    transport_args.insert(transport_args.end(), {"--interface", opt.interface_address});
+  }
+  for (const auto& peer : opt.peers) transport_args.insert(transport_args.end(), {"--peer", peer});
+  if (opt.no_shm) transport_args.push_back("--no-shm");
+
+  // The children: the clock first, then every node that is not external.
+  std::vector<launcher::Child> children;
+  auto make_child = [&](const std::string& name, std::vector<std::string> extra) {
+    launcher::Child child;
+    child.name = name;
+    child.argv = {bin + "/hil-" + name, "--scenario", scenario_file};
+    child.argv.insert(child.argv.end(), transport_args.begin(), transport_args.end());
+    child.argv.insert(child.argv.end(), {"--log-level", opt.log_level, "--log-file",
+                                         run_dir + "/" + name + ".log"});
+    child.argv.insert(child.argv.end(), extra.begin(), extra.end());
+    child.console_path = run_dir + "/" + name + ".stderr";
+    return child;
+  };
+  {
+    std::vector<std::string> clock_args = {"--wait-timeout-s", format_number(opt.wait_timeout_s, true),
+                                           "--step-timeout-s", format_number(opt.step_timeout_s, true),
+                                           "--required", "plant,actuator,controller,recorder"};
+    if (opt.rtf_given) clock_args.insert(clock_args.end(), {"--rtf", format_number(opt.rtf, true)});
+    children.push_back(make_child(common::names::kClock, clock_args));
+  }
+  for (const char* name : kNodeNames) {
+    if (external.count(name) == 0) children.push_back(make_child(name, {}));
+  }
+  for (const auto& child : children) {
+    if (::access(child.argv[0].c_str(), X_OK) != 0) {
+      log->error("{}: not found or not executable (hil-run starts the processes found next to itself)",
+                 child.argv[0]);
+      return common::kExitFailure;
+    }
+  }
+
+  log->info("scenario {} ({}), law {}, {} steps of {} ns; domain {}; run folder {}", scenario.name,
+            opt.scenario_path, scenario.law, scenario.steps(), scenario.dt_ns(), domain, run_dir);
+  auto stop_all = [&](int signal_number) {
+    for (auto& child : children) launcher::signal_group(child, signal_number);
+  };
+  for (auto& child : children) {
+    try {
+      launcher::spawn(child);
+      log->debug("started {} (pid {}): {}", child.name, child.pid, join_command(child.argv));
+    } catch (const std::exception& e) {
+      log->error("{}", e.what());
+      stop_all(SIGKILL);
+      for (auto& started : children) {
+        while (started.running) {
+          launcher::poll(started);
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+      }
+      launcher::remove_stale_dds_shm(shm_before);
+      return common::kExitFailure;
+    }
+  }
+  for (const char* name : kNodeNames) {
+    if (external.count(name) == 0) continue;
+    std::vector<std::string> command = {bin + "/hil-" + std::string(name), "--scenario", scenario_file};
+    command.insert(command.end(), transport_args.begin(), transport_args.end());
+    std::fprintf(stderr,
+                 "hil-run: the %s is external: start it yourself within %s s (on another machine: copy "
+                 "%s there, or leave out --scenario to take the run's configuration; use a transport "
+                 "that reaches this machine):\n  %s\n",
+                 name, format_number(opt.wait_timeout_s).c_str(), scenario_file.c_str(),
+                 join_command(command).c_str());
+  }
+
+  // The recorder, in this process.
+  common::NodeOptions node_options;
+  node_options.common.domain_id = domain;
+  node_options.common.transport = opt.transport;
+  node_options.common.interface_address = opt.interface_address;
+  node_options.common.log_level = opt.log_level;
+  node_options.common.log_file = run_dir + "/recorder.log";
+  node_options.common.scenario = scenario_file;
+  node_options.transport_extras.peers = opt.peers;
+  node_options.transport_extras.no_shm = opt.no_shm;
+  node_options.config_timeout_s = opt.wait_timeout_s + 5.0;
+  common::NodeTiming timing;
+  timing.config_timeout = std::chrono::milliseconds(static_cast<std::int64_t>((opt.wait_timeout_s + 5.0) * 1000));
+  timing.match_timeout = timing.config_timeout;
+  auto recorder_log = common::make_logger("recorder", opt.log_level, node_options.common.log_file);
+  recorder_log->sinks().front()->set_level(spdlog::level::warn);
+
+  std::unique_ptr<common::NodeRuntime> runtime;
+  std::unique_ptr<launcher::Recorder> recorder;
+  int recorder_status = -1;
+  std::string recorder_error;
+  std::atomic<bool> recorder_done{false};
+  std::thread recorder_thread;
+  try {
+    runtime = std::make_unique<common::NodeRuntime>(common::names::kRecorder, node_options, recorder_log, timing);
+    recorder = std::make_unique<launcher::Recorder>(*runtime, scenario, run_dir);
+    recorder_thread = std::thread([&] {
+      recorder_status = recorder->run(timing.match_timeout, recorder_error);
+      recorder_done.store(true);
+    });
+  } catch (const std::exception& e) {
+    log->error("recorder: {}", e.what());
+    recorder_error = e.what();
+    recorder_status = common::kExitFailure;
+    recorder_done.store(true);
+  }
+
+  // Supervise until every child has exited and the recorder is done, all bounded.
+  const double dt_s = static_cast<double>(scenario.dt_ns()) * 1e-9;
+  const double run_budget_s = static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0));
+  const std::int64_t overall_deadline_ns =
+      launcher_start_ns + static_cast<std::int64_t>((opt.wait_timeout_s + 30.0 + run_budget_s) * 1e9);
+  constexpr std::int64_t kSecond = 1'000'000'000;
+  bool interrupted = false;
+  std::int64_t failure_ns = 0;    // first child failure, or clock exit
+  std::int64_t term_sent_ns = 0;  // SIGTERM forwarded
+  std::int64_t kill_sent_ns = 0;
+  std::int64_t children_done_ns = 0;
+  bool recorder_nudged = false;
+  std::int64_t next_wait_report_ns = launcher_start_ns + kSecond;
+  std::int64_t next_progress_ns = 0, next_flush_ns = 0;
+  std::uint64_t rate_steps = 0;
+  std::int64_t rate_ns = 0;
+  double rate = 0;
+  std::vector<std::string> exit_order;
+  while (true) {
+    const std::int64_t now = common::monotonic_ns();
+    bool any_running = false;
+    for (auto& child : children) {
+      if (launcher::poll(child)) {
+        exit_order.push_back(child.name);
+        if (child.exit_status == 0) {
+          log->debug("{} exited: {}", child.name, launcher::describe_exit(child));
+        } else if (!interrupted) {
+          log->debug("{} exited: {}", child.name, launcher::describe_exit(child));
+        }
+        const bool is_clock = child.name == common::names::kClock;
+        if ((child.exit_status != 0 || is_clock) && failure_ns == 0) failure_ns = now;
+      }
+      any_running = any_running || child.running;
+    }
+    if (!any_running && children_done_ns == 0) children_done_ns = now;
+    if (recorder_done.load() && recorder_status != common::kExitOk && failure_ns == 0) failure_ns = now;
+
+    if (common::Shutdown::requested() && !interrupted) {
+      interrupted = true;
+      log->warn("interrupted (signal {}): stopping every process", common::Shutdown::signal_number());
+      if (term_sent_ns == 0) {
+        stop_all(SIGTERM);
+        term_sent_ns = now;
+      }
+    }
+    // Escalation: a failure or the clock's exit gives the others 3 s to end on their own (the
+    // protocol ends them within about 0.5 s), then SIGTERM, then 3 s later SIGKILL.
+    if (any_running && term_sent_ns == 0 &&
+        ((failure_ns != 0 && now - failure_ns > 3 * kSecond) || now > overall_deadline_ns)) {
+      log->warn("{}: stopping the remaining processes (SIGTERM)",
+                now > overall_deadline_ns ? "the run exceeded its deadline" : "the run is over");
+      stop_all(SIGTERM);
+      term_sent_ns = now;
+    }
+    if (any_running && term_sent_ns != 0 && kill_sent_ns == 0 && now - term_sent_ns > 3 * kSecond) {
+      log->warn("processes still running 3 s after SIGTERM: SIGKILL");
+      stop_all(SIGKILL);
+      kill_sent_ns = now;
+    }
+    if (!any_running && !recorder_done.load()) {
+      // Every child is gone; the recorder ends on TICK_STOP or on losing the clock (0.5 s).
+      if (!recorder_nudged && now - children_done_ns > 2 * kSecond && runtime) {
+        runtime->fail("every process of the run has exited");
+        recorder_nudged = true;
+      }
+    }
+    if (!any_running && recorder_done.load()) break;
+
+    // What the run is waiting for (before step 0).
+    if (recorder && recorder->tick0_ns() == 0 && now >= next_wait_report_ns && !interrupted) {
+      next_wait_report_ns = now + kSecond;
+      const auto peers = recorder->peers();
+      std::vector<std::string> missing;
+      for (const char* name : kNodeNames) {
+        const auto it = peers.find(name);
+        const bool ext = external.count(name) != 0;
+        if (it == peers.end()) {
+          missing.push_back(std::string(name) + (ext ? " (external, not seen yet)" : " (not seen yet)"));
+        } else if (it->second.state != hil::STATE_READY && it->second.state != hil::STATE_RUNNING) {
+          missing.push_back(std::string(name) + " (" + state_name(it->second.state) +
+                            (it->second.message.empty() ? "" : ": " + it->second.message) + ")");
+        }
+      }
+      if (!missing.empty()) {
+        std::string text;
+        for (const auto& m : missing) text += (text.empty() ? "" : ", ") + m;
+        log->info("waiting for {}", text);
+      }
+    }
+    if (recorder && now >= next_flush_ns) {
+      recorder->flush();
+      next_flush_ns = now + kSecond / 5;
+    }
+    if (show_progress && recorder && recorder->tick0_ns() != 0 && now >= next_progress_ns) {
+      next_progress_ns = now + kSecond / 4;
+      const std::uint64_t done = recorder->steps_recorded();
+      if (rate_ns != 0 && now > rate_ns) {
+        const double instant = static_cast<double>(done - rate_steps) / (static_cast<double>(now - rate_ns) * 1e-9);
+        rate = rate == 0 ? instant : 0.5 * rate + 0.5 * instant;
+      }
+      rate_steps = done;
+      rate_ns = now;
+      const double total_s = static_cast<double>(scenario.steps()) * dt_s;
+      const double eta = rate > 0 ? static_cast<double>(scenario.steps() - done) / rate : 0;
+      std::fprintf(stderr, "\r\033[K  sim %.3f / %.3f s   %.0f steps/s   ETA %.1f s",
+                   static_cast<double>(done) * dt_s, total_s, rate, eta);
+      std::fflush(stderr);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (show_progress) std::fprintf(stderr, "\r\033[K");
+  if (recorder_thread.joinable()) recorder_thread.join();
+
+  // Close the recording, delete the recorder's DDS entities, then the shared-memory leftovers.
+  std::map<std::string, launcher::PeerStatus> peers;
+  std::uint64_t recorder_rejected = 0;
+  if (recorder) {
+    recorder->close();
+    peers = recorder->peers();
+    recorder_rejected = recorder->rejected();
+  }
+  const std::uint64_t run_id = runtime ? runtime->run_id() : 0;
+  runtime.reset();
+  const long recorder_rss_kb = self_vm_hwm_kb();
+  const auto removed = launcher::remove_stale_dds_shm(shm_before);
+  if (!removed.empty()) {
+    log->info("removed {} Fast DDS shared-memory file(s) left by killed processes", removed.size());
+  }
+
+  // Outcome.
+  const bool complete = recorder && recorder->complete();
+  bool all_ok = recorder_status == common::kExitOk;
+  for (const auto& child : children) all_ok = all_ok && child.exit_status == 0;
+  std::string failure;
+  for (const auto& name : exit_order) {
+    const auto& child = *std::find_if(children.begin(), children.end(),
+                                      [&](const launcher::Child& c) { return c.name == name; });
+    if (child.exit_status != 0) {
+      failure = name + " " + launcher::describe_exit(child);
+      break;
+    }
+  }
+  const auto clock_peer = peers.find(common::names::kClock);
+  if (clock_peer != peers.end() && !clock_peer->second.message.empty() &&
+      clock_peer->second.state == hil::STATE_ERROR) {
+    failure += (failure.empty() ? "" : "; ") + std::string("clock: ") + clock_peer->second.message;
+  }
+  for (const auto& [name, peer] : peers) {
+    if (name != common::names::kClock && external.count(name) != 0 && peer.state == hil::STATE_ERROR &&
+        !peer.message.empty()) {
+      failure += (failure.empty() ? "" : "; ") + name + ": " + peer.message;
+    }
+  }
+  if (recorder_status != common::kExitOk && !recorder_error.empty()) {
+    failure += (failure.empty() ? "" : "; ") + std::string("recorder: ") + recorder_error;
+  }
+  std::string end_reason;
+  if (complete) end_reason = "completed";
+  else if (interrupted) end_reason = "interrupted";
+  else end_reason = "failed: " + (failure.empty() ? std::string("the run ended early") : failure);
+
+  const std::int64_t tick0 = recorder ? recorder->tick0_ns() : 0;
+  const std::int64_t last = recorder ? recorder->last_step_ns() : 0;
+  const double wall_time_s = tick0 != 0 && last > tick0 ? static_cast<double>(last - tick0) * 1e-9 : 0.0;
+  nlohmann::json m = recorder ? recorder->metrics().finish(wall_time_s, complete, end_reason)
+                              : common::MetricsAccumulator(scenario).finish(0, false, end_reason);
+  const std::uint64_t steps_done = recorder ? recorder->steps_recorded() : 0;
+  m["mode"] = "distributed";
+  m["steps_per_s"] = wall_time_s > 0 ? nlohmann::json(static_cast<double>(steps_done) / wall_time_s)
+                                     : nlohmann::json(nullptr);
+  m["startup_s"] = tick0 != 0 ? nlohmann::json(static_cast<double>(tick0 - launcher_start_ns) * 1e-9)
+                              : nlohmann::json(nullptr);
+  m["domain_id"] = domain;
+  m["run_id"] = run_id;
+  m["transport"] = opt.transport + (opt.transport == "loopback" ? (opt.no_shm ? " (udp)" : " (shm+udp)") : "");
+  nlohmann::json processes = nlohmann::json::object();
+  auto rejected_of = [&](const std::string& name) -> nlohmann::json {
+    const auto it = peers.find(name);
+    return it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.rejected);
+  };
+  for (const auto& child : children) {
+    processes[child.name] = {{"pid", child.pid},
+                             {"external", false},
+                             {"exit_status", child.exit_status},
+                             {"exit", launcher::describe_exit(child)},
+                             {"max_rss_kb", child.max_rss_kb},
+                             {"rejected_samples", rejected_of(child.name)},
+                             {"log", child.name + ".log"}};
+  }
+  for (const char* name : kNodeNames) {
+    if (external.count(name) == 0) continue;
+    const auto it = peers.find(name);
+    processes[name] = {{"pid", it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.pid)},
+                       {"host", it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.host)},
+                       {"external", true},
+                       {"exit_status", nullptr},
+                       {"exit", it == peers.end() ? "external, never seen"
+                                                  : std::string("external, last ") + state_name(it->second.state)},
+                       {"max_rss_kb", nullptr},
+                       {"rejected_samples", rejected_of(name)},
+                       {"log", nullptr}};
+  }
+  processes[common::names::kRecorder] = {{"pid", ::getpid()},
+                                         {"external", false},
+                                         {"exit_status", recorder_status},
+                                         {"exit", "exit " + std::to_string(recorder_status) + " (in hil-run)"},
+                                         {"max_rss_kb", recorder_rss_kb},
+                                         {"rejected_samples", recorder_rejected},
+                                         {"log", "recorder.log"}};
+  m["processes"] = processes;
+  common::write_file_atomic(run_dir + "/metrics.json", m.dump(2) + "\n");
+
+  if (!opt.no_figures && steps_done > 1) {
+    std::string error;
+    if (!common::write_figures(run_dir, scenario.name + " (" + scenario.law + ", distributed)", error)) {
+      log->warn("{}", error);
+    }
+  }
+
+  int exit_status = common::kExitOk;
+  if (interrupted) {
+    exit_status = common::kExitInterrupted;
+  } else if (!complete || !all_ok) {
+    exit_status = common::kExitFailure;
+    log->error("the run failed: {}", failure.empty() ? end_reason : failure);
+    for (const auto& child : children) {
+      if (child.exit_status == 0) continue;
+      std::string tail = launcher::tail_lines(run_dir + "/" + child.name + ".log", 6);
+      if (tail.empty()) tail = launcher::tail_lines(child.console_path, 6);
+      log->error("{}: {}; last lines of {}.log:\n{}", child.name, launcher::describe_exit(child),
+                 child.name, tail);
+    }
+  }
+  print_summary(m);
+  std::printf("%-28s %s\n", "run folder", run_dir.c_str());
+  std::fflush(stdout);
+  return exit_status;
+}

@@ -1,0 +1,295 @@
+#include "hil/launcher/recorder.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <thread>
+#include <stdexcept>
+
+#include "hil/sim/in_process_runner.hpp"
+
+namespace hil::launcher {
+namespace {
+
+const char* topic_name(unsigned topic) {
+  switch (topic) {
+    case 0: return common::topics::kPlantState;
+    case 1: return common::topics::kActuatorCommand;
+    case 2: return common::topics::kActuatorOutput;
+    case 3: return common::topics::kReference;
+    default: return common::topics::kDiagnostics;
+  }
+}
+
+bool finite(std::initializer_list<double> values) {
+  for (const double value : values) {
+    if (!std::isfinite(value)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenario,
+                   const std::string& run_dir)
+    : runtime_(runtime),
+      scenario_(scenario),
+      dt_ns_(scenario.dt_ns()),
+      steps_(scenario.steps()),
+      series_(std::make_unique<common::TimeSeriesWriter>(run_dir + "/timeseries.csv")),
+      metrics_(scenario) {
+  auto& participant = runtime_.participant();
+  const auto qos = common::dds::per_step_qos(kRecorderReaderDepth);
+  state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
+      common::topics::kPlantState, qos, [this](const hil::PlantState& s, const common::dds::SampleInfo& info) {
+        if (!finite({s.gamma_rad(), s.theta_rad(), s.q_radps(), s.alpha_rad(), s.d_w_radps(), s.d_n_radps2()})) {
+          runtime_.reject(common::topics::kPlantState, info, "non-finite state at step " + std::to_string(s.stamp().step()));
+          return;
+        }
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (Slot* slot = admit(kState, s.stamp(), info)) {
+          slot->state = s;
+          complete_steps();
+        }
+      });
+  command_reader_ = participant.make_reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
+      common::topics::kActuatorCommand, qos, [this](const hil::ActuatorCommand& s, const common::dds::SampleInfo& info) {
+        if (!finite({s.u_rad()})) {
+          runtime_.reject(common::topics::kActuatorCommand, info, "non-finite command at step " + std::to_string(s.stamp().step()));
+          return;
+        }
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (Slot* slot = admit(kCommand, s.stamp(), info)) {
+          slot->command = s;
+          complete_steps();
+        }
+      });
+  output_reader_ = participant.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
+      common::topics::kActuatorOutput, qos, [this](const hil::ActuatorOutput& s, const common::dds::SampleInfo& info) {
+        if (!finite({s.delta_rad(), s.u_rad()})) {
+          runtime_.reject(common::topics::kActuatorOutput, info, "non-finite output at step " + std::to_string(s.stamp().step()));
+          return;
+        }
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (Slot* slot = admit(kOutput, s.stamp(), info)) {
+          slot->output = s;
+          complete_steps();
+        }
+      });
+  reference_reader_ = participant.make_reader<hil::Reference, hil::ReferencePubSubType>(
+      common::topics::kReference, qos, [this](const hil::Reference& s, const common::dds::SampleInfo& info) {
+        if (!finite({s.gamma_d_rad()})) {
+          runtime_.reject(common::topics::kReference, info, "non-finite reference at step " + std::to_string(s.stamp().step()));
+          return;
+        }
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (Slot* slot = admit(kReference, s.stamp(), info)) {
+          slot->reference = s;
+          complete_steps();
+        }
+      });
+  // Diagnostics may legitimately hold non-finite law internals (guard bit 4): recorded as they are,
+  // as the in-process runner does.
+  diagnostics_reader_ = participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
+      common::topics::kDiagnostics, qos, [this](const hil::ControllerDiagnostics& s, const common::dds::SampleInfo& info) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (Slot* slot = admit(kDiagnostics, s.stamp(), info)) {
+          slot->diagnostics = s;
+          complete_steps();
+        }
+      });
+  status_reader_ = participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+      common::topics::kStatus, common::dds::status_qos(64),
+      [this](const hil::ParticipantStatus& s, const common::dds::SampleInfo&) { on_status(s); });
+}
+
+Recorder::~Recorder() = default;
+
+Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp, const common::dds::SampleInfo& info) {
+  const char* name = topic_name(topic);
+  if (!series_) return nullptr;  // closed
+  if (!runtime_.accept_stamp(stamp, name, info, std::nullopt)) return nullptr;
+  const std::uint64_t step = stamp.step();
+  const std::uint64_t next = next_step_.load();
+  if (step >= steps_ && step < steps_ + kWindow) {
+    return nullptr;  // e.g. the plant's state after the last step: in flight, used by nobody
+  }
+  // One writer per topic: the first that delivered a sample of this run. Another writer on the same
+  // topic (a stray process, an injected sample) is rejected, whatever it says.
+  auto& pinned = writers_[topic];
+  if (!pinned) {
+    pinned = info.publication_handle;
+  } else if (!(*pinned == info.publication_handle)) {
+    runtime_.reject(name, info, "not the writer of this run's " + std::string(name) + " (step " +
+                                    std::to_string(step) + ")");
+    return nullptr;
+  }
+  if (step < next || step >= next + kWindow || step >= steps_) {
+    runtime_.reject(name, info, "step " + std::to_string(step) + " outside [" + std::to_string(next) +
+                                    ", " + std::to_string(next + kWindow) + ")");
+    return nullptr;
+  }
+  Slot& slot = slots_[step % kWindow];
+  if (slot.step != step) {
+    slot.step = step;
+    slot.mask = 0;
+  }
+  const unsigned bit = 1u << topic;
+  if ((slot.mask & bit) != 0) {
+    runtime_.reject(name, info, "second sample for step " + std::to_string(step));
+    return nullptr;
+  }
+  slot.mask |= bit;
+  return &slot;
+}
+
+void Recorder::complete_steps() {
+  constexpr unsigned kAll = (1u << kTopicCount) - 1;
+  while (series_) {
+    const std::uint64_t k = next_step_.load();
+    Slot& slot = slots_[k % kWindow];
+    if (slot.step != k || slot.mask != kAll) return;
+    const std::int64_t start_ns = common::monotonic_ns();
+    // The same fields from the same sources as sim/src/in_process_runner.cpp.
+    const auto& x = slot.state;
+    const auto& diag = slot.diagnostics;
+    common::StepRecord& r = record_;
+    r.step = k;
+    r.t_s = sim::step_time_s(k, dt_ns_);
+    r.gamma_d_rad = slot.reference.gamma_d_rad();
+    r.gamma_rad = x.gamma_rad();
+    r.theta_rad = x.theta_rad();
+    r.q_radps = x.q_radps();
+    r.alpha_rad = x.alpha_rad();
+    r.u_rad = slot.command.u_rad();
+    r.delta_rad = slot.output.delta_rad();
+    r.e1_rad = diag.e1_rad();
+    r.e2_rad = diag.e2_rad();
+    r.e3_radps = diag.e3_radps();
+    r.alpha1_rad = diag.alpha1_rad();
+    r.alpha2_radps = diag.alpha2_radps();
+    r.alpha2f_rad = diag.alpha2f_rad();
+    r.alpha3f_radps = diag.alpha3f_radps();
+    r.zeta = diag.zeta();
+    r.nussbaum = diag.nussbaum();
+    r.delta_hat1 = diag.delta_hat1();
+    r.delta_hat2 = diag.delta_hat2();
+    r.delta_hat3 = diag.delta_hat3();
+    r.w1_norm = diag.w1_norm();
+    r.w2_norm = diag.w2_norm();
+    r.w3_norm = diag.w3_norm();
+    r.d_w_radps = x.d_w_radps();
+    r.d_n_radps2 = x.d_n_radps2();
+    r.guard_flags = diag.guard_flags();
+    r.actuator_status = slot.output.status();
+    try {
+      series_->write(r);
+    } catch (const std::exception& e) {
+      write_error_ = e.what();
+      runtime_.fail(std::string("recorder: cannot write the time series: ") + e.what());
+      return;
+    }
+    metrics_.add(r);
+    slot.mask = 0;
+    slot.step = ~0ull;
+    next_step_.store(k + 1);
+    last_step_ns_.store(common::monotonic_ns());
+    runtime_.set_last_step(k);
+    runtime_.ack(k, common::monotonic_ns() - start_ns);
+  }
+}
+
+void Recorder::on_status(const hil::ParticipantStatus& status) {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  PeerStatus& peer = peers_[status.participant().to_string()];
+  peer.state = status.state();
+  peer.run_id = status.run_id();
+  peer.last_step = status.last_step();
+  peer.rejected = status.rejected_samples();
+  peer.pid = status.pid();
+  peer.host = status.host().to_string();
+  peer.message = status.message().to_string();
+  peer.seen_ns = common::monotonic_ns();
+}
+
+std::map<std::string, PeerStatus> Recorder::peers() const {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  return peers_;
+}
+
+void Recorder::flush() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (series_) series_->flush();
+}
+
+void Recorder::close() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (series_) {
+    series_->flush();
+    series_.reset();
+  }
+}
+
+int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
+  try {
+    runtime_.accept_run_config();
+  } catch (const common::RunRefused& e) {
+    error = e.what();
+    return common::kExitUsage;
+  } catch (const std::exception& e) {
+    error = e.what();
+    return common::Shutdown::requested() ? common::kExitInterrupted : common::kExitFailure;
+  }
+  runtime_.subscribe_ticks([this](const hil::ClockTick& tick) {
+    last_tick_.store(tick.stamp().step());
+    if (tick.stamp().step() == 0) {
+      std::int64_t expected = 0;
+      tick0_ns_.compare_exchange_strong(expected, common::monotonic_ns());
+    }
+  });
+  // READY only once the writers of all five topics are matched: a reliable volatile writer does
+  // not deliver to a reader it has not matched yet.
+  const auto deadline = std::chrono::steady_clock::now() + match_timeout;
+  struct Wait {
+    const char* topic;
+    std::function<std::size_t()> matched;
+    std::function<void(std::chrono::milliseconds)> wait;
+  };
+  auto make_wait = [](const char* topic, auto& reader) {
+    return Wait{topic, [&reader] { return reader.matched_count(); },
+                [&reader](std::chrono::milliseconds timeout) { reader.wait_for_matched(1, timeout); }};
+  };
+  const Wait waits[] = {
+      make_wait(common::topics::kPlantState, state_reader_),
+      make_wait(common::topics::kActuatorCommand, command_reader_),
+      make_wait(common::topics::kActuatorOutput, output_reader_),
+      make_wait(common::topics::kReference, reference_reader_),
+      make_wait(common::topics::kDiagnostics, diagnostics_reader_),
+  };
+  for (const auto& wait : waits) {
+    while (wait.matched() == 0 && !runtime_.ended()) {
+      if (common::Shutdown::requested()) {
+        error = "interrupted while waiting for a writer of " + std::string(wait.topic);
+        return common::kExitInterrupted;
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) {
+        error = "no writer of " + std::string(wait.topic) + " within " +
+                std::to_string(match_timeout.count()) + " ms";
+        runtime_.fail("recorder: " + error);
+        return runtime_.wait_for_end();
+      }
+      wait.wait(std::min(left, std::chrono::milliseconds(50)));
+    }
+  }
+  if (!runtime_.ended()) runtime_.set_state(hil::STATE_READY);
+  const int status = runtime_.wait_for_end();
+  if (status != common::kExitOk && error.empty()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    error = write_error_;
+  }
+  return status;
+}
+
+}  // namespace hil::launcher
