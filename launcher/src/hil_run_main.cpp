@@ -374,6 +374,7 @@ int main(int argc, char** argv) {
   std::int64_t kill_sent_ns = 0;
   std::int64_t children_done_ns = 0;
   bool recorder_nudged = false;
+  bool clean_clock_exit = false;
   std::int64_t next_wait_report_ns = launcher_start_ns + kSecond;
   std::int64_t next_progress_ns = 0, next_flush_ns = 0;
   std::uint64_t rate_steps = 0;
@@ -392,7 +393,10 @@ int main(int argc, char** argv) {
           log->debug("{} exited: {}", child.name, launcher::describe_exit(child));
         }
         const bool is_clock = child.name == common::names::kClock;
-        if ((child.exit_status != 0 || is_clock) && failure_ns == 0) failure_ns = now;
+        if ((child.exit_status != 0 || is_clock) && failure_ns == 0) {
+          failure_ns = now;
+          clean_clock_exit = is_clock && child.exit_status == 0;
+        }
       }
       any_running = any_running || child.running;
     }
@@ -407,10 +411,12 @@ int main(int argc, char** argv) {
         term_sent_ns = now;
       }
     }
-    // Escalation: a failure or the clock's exit gives the others 3 s to end on their own (the
-    // protocol ends them within about 0.5 s), then SIGTERM, then 3 s later SIGKILL.
+    // Escalation: the clock's clean exit gives the others 3 s to end on their own, a failure 1.5 s
+    // (the protocol ends them within about 0.5 s; a process that died before the clock saw it is
+    // noticed only here), then SIGTERM, then 3 s later SIGKILL.
     if (any_running && term_sent_ns == 0 &&
-        ((failure_ns != 0 && now - failure_ns > 3 * kSecond) || now > overall_deadline_ns)) {
+        ((failure_ns != 0 && now - failure_ns > (clean_clock_exit ? 3 : 1.5) * static_cast<double>(kSecond)) ||
+         now > overall_deadline_ns)) {
       log->warn("{}: stopping the remaining processes (SIGTERM)",
                 now > overall_deadline_ns ? "the run exceeded its deadline" : "the run is over");
       stop_all(SIGTERM);

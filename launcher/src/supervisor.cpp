@@ -195,7 +195,7 @@ std::set<std::string> dds_shm_files(const std::string& shm_dir) {
   return names;
 }
 
-std::set<std::string> shm_files_in_use(const std::string& shm_dir) {
+std::set<std::string> shm_files_in_use(const std::string& shm_dir, pid_t ignore_pid) {
   std::set<std::string> used;
   const std::string prefix = shm_dir + "/";
   auto note = [&](const std::string& path) {
@@ -208,6 +208,7 @@ std::set<std::string> shm_files_in_use(const std::string& shm_dir) {
   };
   for (const auto& pid : list_dir("/proc")) {
     if (!all_digits(pid)) continue;
+    if (ignore_pid > 0 && std::stol(pid) == static_cast<long>(ignore_pid)) continue;
     const std::string fd_dir = "/proc/" + pid + "/fd";
     for (const auto& fd : list_dir(fd_dir)) {
       char target[4096];
@@ -233,7 +234,7 @@ std::vector<std::string> remove_stale_dds_shm(const std::set<std::string>& befor
     if (before.count(name) == 0) candidates.insert(name);
   }
   if (candidates.empty()) return removed;
-  const std::set<std::string> used = shm_files_in_use(shm_dir);
+  const std::set<std::string> used = shm_files_in_use(shm_dir, ::getpid());
   for (const auto& name : candidates) {
     if (used.count(name) != 0) continue;
     if (::unlink((shm_dir + "/" + name).c_str()) == 0) removed.push_back(name);

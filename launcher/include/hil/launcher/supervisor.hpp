@@ -50,10 +50,13 @@ std::string executable_dir();
 // --- Fast DDS shared-memory files --------------------------------------------------------------
 // Names (not paths) in /dev/shm that Fast DDS creates: fastrtps_*, sem.fastrtps_*, fast_datasharing_*.
 std::set<std::string> dds_shm_files(const std::string& shm_dir = "/dev/shm");
-// Names of files under `shm_dir` that a live process has open (/proc/*/fd) or mapped (/proc/*/maps).
-std::set<std::string> shm_files_in_use(const std::string& shm_dir = "/dev/shm");
-// Removes the Fast DDS files that are not in `before` and are used by no live process. Returns the
-// names removed.
+// Names of files under `shm_dir` that a live process other than `ignore_pid` has open (/proc/*/fd)
+// or mapped (/proc/*/maps).
+std::set<std::string> shm_files_in_use(const std::string& shm_dir = "/dev/shm", pid_t ignore_pid = 0);
+// Removes the Fast DDS files that are not in `before` and are used by no live process. Call it
+// after this process deleted its own participants: Fast DDS keeps the segments of peers mapped in
+// a process-wide cache after that, so this process's own mappings are not counted (unlinking a
+// mapped file is safe: the mapping stays valid). Returns the names removed.
 std::vector<std::string> remove_stale_dds_shm(const std::set<std::string>& before,
                                               const std::string& shm_dir = "/dev/shm");
 
