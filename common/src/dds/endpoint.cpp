@@ -15,8 +15,9 @@ eprosima::fastrtps::Duration_t to_duration(std::chrono::milliseconds value) {
   if (value.count() < 0) {
     value = std::chrono::milliseconds(0);
   }
-  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(value.count() / 1000),
-                                        static_cast<std::uint32_t>((value.count() % 1000) * 1000000));
+  return eprosima::fastrtps::Duration_t(
+      static_cast<std::int32_t>(value.count() / 1000),
+      static_cast<std::uint32_t>((value.count() % 1000) * 1000000));
 }
 
 std::chrono::milliseconds left_until(std::chrono::steady_clock::time_point deadline) {
@@ -43,7 +44,9 @@ std::string writer_guid(const eprosima::fastrtps::rtps::InstanceHandle_t& public
   return guid_string(eprosima::fastrtps::rtps::iHandle2GUID(publication_handle));
 }
 
-std::string writer_guid(const SampleInfo& info) { return writer_guid(info.publication_handle); }
+std::string writer_guid(const SampleInfo& info) {
+  return writer_guid(info.publication_handle);
+}
 
 std::string to_string(PeerLost::Reason reason) {
   return reason == PeerLost::Reason::kLivelinessLost ? "liveliness lost" : "unmatched";
@@ -59,7 +62,9 @@ void log_callback_error(const std::string& topic, const char* what) {
 
 WriterCore::WriterCore(std::string topic) : topic_(std::move(topic)) {}
 
-void WriterCore::attach(fdds::DataWriter* writer) { writer_.store(writer); }
+void WriterCore::attach(fdds::DataWriter* writer) {
+  writer_.store(writer);
+}
 
 fdds::DataWriter* WriterCore::detach() {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -86,8 +91,8 @@ std::size_t WriterCore::matched_count() const {
 
 bool WriterCore::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
   auto* writer = writer_.load();
-  return writer != nullptr && writer->wait_for_acknowledgments(to_duration(timeout)) ==
-                                  ReturnCode::RETCODE_OK;
+  return writer != nullptr &&
+         writer->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode::RETCODE_OK;
 }
 
 void WriterCore::set_on_reader_lost(PeerLostCallback callback) {
@@ -135,7 +140,8 @@ void WriterCore::on_offered_incompatible_qos(fdds::DataWriter* /*writer*/,
 // ---------------------------------------------------------------------------------------- reader
 
 ReaderCore::ReaderCore(std::string topic, WakeMode wake, DataHook on_data)
-    : topic_(std::move(topic)), wake_(on_data ? WakeMode::kListener : wake),
+    : topic_(std::move(topic)),
+      wake_(on_data ? WakeMode::kListener : wake),
       on_data_(std::move(on_data)) {}
 
 fdds::StatusMask ReaderCore::listener_mask() const {

@@ -1,8 +1,11 @@
 // The participant factory: the only file of the project that calls create_participant.
 #include "hil/common/dds/participant.hpp"
 
+#include <mutex>
 #include <stdexcept>
 
+#include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 namespace hil::common::dds {
@@ -12,7 +15,22 @@ using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 constexpr int kMaxDomainId = 232;  // the largest id whose RTPS ports stay below 65535
+
+// Fast DDS 2.9.1 deadlocks when several participants of one process deliver their *built-in*
+// (discovery, liveliness) traffic to each other intraprocess: receive threads block in
+// EDPSimplePUBListener / WLPListener / PDP::assert_remote_participant_liveliness and discovery
+// stops half-way (seen here with 8..12 participants in one process). Built-in traffic therefore
+// goes through the transports; user data between participants of one process stays intraprocess.
+void configure_library_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    eprosima::fastrtps::LibrarySettingsAttributes settings =
+        eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
+    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_USER_DATA_ONLY;
+    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+  });
 }
+}  // namespace
 
 Participant::Participant(const TransportOptions& transport, int domain_id, const std::string& name)
     : transport_(transport), domain_id_(domain_id), name_(name) {
@@ -22,6 +40,7 @@ Participant::Participant(const TransportOptions& transport, int domain_id, const
   }
   const fdds::DomainParticipantQos qos = participant_qos(transport, name);  // throws on bad options
   auto* factory = fdds::DomainParticipantFactory::get_instance();
+  configure_library_once();
   // No participant-level listener (the 2.9.1 listener routing bug): statuses go to the endpoints.
   participant_ = factory->create_participant(domain_id, qos, nullptr, fdds::StatusMask::none());
   if (participant_ == nullptr) {
@@ -35,11 +54,20 @@ Participant::Participant(const TransportOptions& transport, int domain_id, const
                                                 fdds::StatusMask::none());
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     destroy();
-    throw std::runtime_error("participant '" + name + "': could not create its publisher/subscriber");
+    throw std::runtime_error("participant '" + name +
+                             "': could not create its publisher/subscriber");
   }
 }
 
-Participant::~Participant() { destroy(); }
+Participant::~Participant() {
+  destroy();
+}
+
+bool Participant::data_sharing_allowed() const {
+  // Data-sharing is a shared-memory path of its own, independent of the SHM transport: without
+  // this, a "UDP only" participant still delivers bounded types through /dev/shm.
+  return transport_.profile == kLoopbackProfile && transport_.shared_memory;
+}
 
 std::string Participant::guid_prefix() const {
   return participant_ != nullptr ? guid_prefix_string(participant_->guid()) : "";
@@ -115,8 +143,12 @@ std::shared_ptr<detail::WriterCore> Participant::create_writer(const std::string
   auto core = std::make_shared<detail::WriterCore>(topic);
   fdds::StatusMask mask = fdds::StatusMask::publication_matched();
   mask << fdds::StatusMask::liveliness_lost() << fdds::StatusMask::offered_incompatible_qos();
+  fdds::DataWriterQos writer_settings = writer_qos(qos);
+  if (!data_sharing_allowed()) {
+    writer_settings.data_sharing().off();
+  }
   fdds::DataWriter* writer =
-      publisher_->create_datawriter(dds_topic, writer_qos(qos), core.get(), mask);
+      publisher_->create_datawriter(dds_topic, writer_settings, core.get(), mask);
   if (writer == nullptr) {
     throw std::runtime_error("participant '" + name_ + "': could not create a " +
                              to_string(qos.topic_class) + " writer on '" + topic + "'");
@@ -126,16 +158,19 @@ std::shared_ptr<detail::WriterCore> Participant::create_writer(const std::string
   return core;
 }
 
-std::shared_ptr<detail::ReaderCore> Participant::create_reader(const std::string& topic,
-                                                               fdds::TypeSupport type,
-                                                               const QosPreset& qos, WakeMode wake,
-                                                               detail::ReaderCore::DataHook on_data) {
+std::shared_ptr<detail::ReaderCore> Participant::create_reader(
+    const std::string& topic, fdds::TypeSupport type, const QosPreset& qos, WakeMode wake,
+    detail::ReaderCore::DataHook on_data) {
   std::lock_guard<std::mutex> lock(mutex_);
   fdds::Topic* dds_topic = topic_for(topic, std::move(type), qos);
   auto core = std::make_shared<detail::ReaderCore>(topic, wake, std::move(on_data));
   // The listener is installed at creation, so no early sample or match is missed.
+  fdds::DataReaderQos reader_settings = reader_qos(qos);
+  if (!data_sharing_allowed()) {
+    reader_settings.data_sharing().off();
+  }
   fdds::DataReader* reader =
-      subscriber_->create_datareader(dds_topic, reader_qos(qos), core.get(), core->listener_mask());
+      subscriber_->create_datareader(dds_topic, reader_settings, core.get(), core->listener_mask());
   if (reader == nullptr) {
     throw std::runtime_error("participant '" + name_ + "': could not create a " +
                              to_string(qos.topic_class) + " reader on '" + topic + "'");

@@ -12,8 +12,9 @@ eprosima::fastrtps::Duration_t duration(std::chrono::milliseconds value) {
   if (value.count() <= 0) {
     return eprosima::fastrtps::c_TimeInfinite;
   }
-  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(value.count() / 1000),
-                                        static_cast<std::uint32_t>((value.count() % 1000) * 1000000));
+  return eprosima::fastrtps::Duration_t(
+      static_cast<std::int32_t>(value.count() / 1000),
+      static_cast<std::uint32_t>((value.count() % 1000) * 1000000));
 }
 
 void check(const QosPreset& preset) {

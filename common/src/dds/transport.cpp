@@ -29,7 +29,9 @@ bool is_ipv4(const std::string& text) {
   return inet_pton(AF_INET, text.c_str(), &address) == 1;
 }
 
-bool is_loopback_ipv4(const std::string& text) { return text.rfind("127.", 0) == 0; }
+bool is_loopback_ipv4(const std::string& text) {
+  return text.rfind("127.", 0) == 0;
+}
 
 struct HostPort {
   std::string host;
@@ -109,9 +111,10 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
       transport.announcement_ms >= transport.lease_ms) {
     fail(transport, "participant announcement period must be positive and below the lease");
   }
-  // Fast DDS turns a SIMPLE participant into a discovery-server client when this is set, which would
-  // make a loopback or lan participant talk to whatever server it names.
-  if (transport.profile != kDiscoveryServerProfile && std::getenv("ROS_DISCOVERY_SERVER") != nullptr) {
+  // Fast DDS turns a SIMPLE participant into a discovery-server client when this is set, which
+  // would make a loopback or lan participant talk to whatever server it names.
+  if (transport.profile != kDiscoveryServerProfile &&
+      std::getenv("ROS_DISCOVERY_SERVER") != nullptr) {
     fail(transport,
          "the environment variable ROS_DISCOVERY_SERVER is set and would override the profile's "
          "discovery; unset it or use --transport discovery-server");
@@ -132,8 +135,8 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
   qos.wire_protocol().default_multicast_locator_list.clear();
   qos.wire_protocol().default_unicast_locator_list.clear();  // each transport's own: SHM + UDP
   auto& discovery = builtin.discovery_config;
-  discovery.leaseDuration = eprosima::fastrtps::Duration_t(transport.lease_ms / 1000,
-      static_cast<std::uint32_t>((transport.lease_ms % 1000) * 1000000));
+  discovery.leaseDuration = eprosima::fastrtps::Duration_t(
+      transport.lease_ms / 1000, static_cast<std::uint32_t>((transport.lease_ms % 1000) * 1000000));
   discovery.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(
       transport.announcement_ms / 1000,
       static_cast<std::uint32_t>((transport.announcement_ms % 1000) * 1000000));
@@ -173,8 +176,8 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
   if (transport.discovery_server.empty()) {
     fail(transport, "--discovery-server is required (a.b.c.d:port)");
   }
-  const HostPort server = parse_host_port(transport, transport.discovery_server,
-                                          "--discovery-server", true);
+  const HostPort server =
+      parse_host_port(transport, transport.discovery_server, "--discovery-server", true);
   std::string interface_address = transport.interface_address;
   if (interface_address.empty()) {
     if (!is_loopback_ipv4(server.host)) {

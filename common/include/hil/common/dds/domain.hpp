@@ -7,7 +7,8 @@
 
 namespace hil::common::dds {
 
-inline constexpr int kRunDomainCount = 200;  // run domains are 1..200; 0 stays the interactive default
+inline constexpr int kRunDomainCount =
+    200;  // run domains are 1..200; 0 stays the interactive default
 
 // 1 + seed % 200.
 int domain_id_for_seed(std::uint64_t seed);

@@ -42,8 +42,8 @@ struct PeerLost {
   };
   Reason reason = Reason::kUnmatched;
   std::string topic;
-  std::string peer;             // GUID of the endpoint that went away
-  std::int32_t remaining = 0;   // matched peers (kUnmatched) or alive writers (kLivelinessLost) left
+  std::string peer;            // GUID of the endpoint that went away
+  std::int32_t remaining = 0;  // matched peers (kUnmatched) or alive writers (kLivelinessLost) left
 };
 using PeerLostCallback = std::function<void(const PeerLost&)>;
 std::string to_string(PeerLost::Reason reason);
@@ -81,8 +81,9 @@ class WriterCore final : public eprosima::fastdds::dds::DataWriterListener {
   std::uint64_t liveliness_lost_count() const { return liveliness_lost_.load(); }
   std::uint64_t incompatible_qos_count() const { return incompatible_qos_.load(); }
 
-  void on_publication_matched(eprosima::fastdds::dds::DataWriter* writer,
-                              const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
+  void on_publication_matched(
+      eprosima::fastdds::dds::DataWriter* writer,
+      const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
   void on_liveliness_lost(eprosima::fastdds::dds::DataWriter* writer,
                           const eprosima::fastdds::dds::LivelinessLostStatus& status) override;
   void on_offered_incompatible_qos(
@@ -128,10 +129,12 @@ class ReaderCore final : public eprosima::fastdds::dds::DataReaderListener {
   std::uint64_t incompatible_qos_count() const { return incompatible_qos_.load(); }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
-  void on_subscription_matched(eprosima::fastdds::dds::DataReader* reader,
-                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override;
-  void on_liveliness_changed(eprosima::fastdds::dds::DataReader* reader,
-                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override;
+  void on_subscription_matched(
+      eprosima::fastdds::dds::DataReader* reader,
+      const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override;
+  void on_liveliness_changed(
+      eprosima::fastdds::dds::DataReader* reader,
+      const eprosima::fastdds::dds::LivelinessChangedStatus& status) override;
   void on_requested_incompatible_qos(
       eprosima::fastdds::dds::DataReader* reader,
       const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& status) override;
@@ -170,7 +173,8 @@ class Writer {
   // Publishes one sample (synchronously). False if the writer is gone or DDS refused it.
   bool write(const T& sample) {
     // DataWriter::write takes void*; it only serializes the sample.
-    return core_ && core_->write(const_cast<T*>(&sample));  // NOLINT(cppcoreguidelines-pro-type-const-cast)
+    return core_ &&
+           core_->write(const_cast<T*>(&sample));  // NOLINT(cppcoreguidelines-pro-type-const-cast)
   }
   // Bounded: true once at least `count` readers are matched.
   bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) {
@@ -213,11 +217,12 @@ class Reader {
     if (!on_data) {
       return {};
     }
-    return [on_data = std::move(on_data), topic = std::move(topic)](
-               eprosima::fastdds::dds::DataReader* reader) {
+    return [on_data = std::move(on_data),
+            topic = std::move(topic)](eprosima::fastdds::dds::DataReader* reader) {
       T sample;
       SampleInfo info;
-      while (reader->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      while (reader->take_next_sample(&sample, &info) ==
+             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) {
           continue;
         }

@@ -56,6 +56,9 @@ class Participant {
   const std::string& name() const { return name_; }
   const TransportOptions& transport() const { return transport_; }
   std::string guid_prefix() const;  // "01.0f...." of this participant
+  // Fast DDS data-sharing (AUTO) is used only by the loopback profile with shared memory on; the
+  // UDP-only loopback, lan and discovery-server profiles turn it off on every endpoint.
+  bool data_sharing_allowed() const;
   eprosima::fastdds::dds::DomainParticipant* native() const { return participant_; }
 
  private:

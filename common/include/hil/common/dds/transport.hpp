@@ -1,6 +1,6 @@
 // Transport profiles: every DDS participant of the testbench is built from one of these, in code.
-// See docs/transports.md. Never create a participant from a default-constructed DomainParticipantQos:
-// it ignores the profile and sends multicast on every interface.
+// See docs/transports.md. Never create a participant from a default-constructed
+// DomainParticipantQos: it ignores the profile and sends multicast on every interface.
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,15 @@
+# Tests of the shared plumbing. The dds_* tests create DDS participants (loopback profile): run them
+# inside a private network namespace, `unshare -n bash -c 'ip link set lo up; ctest ...'`.
+hil_add_gtest(NAME dds_test
+  SOURCES
+    dds_transport_test.cpp
+    dds_exchange_test.cpp
+    dds_qos_test.cpp
+  LIBS hil::dds
+  LABELS unit
+  TIMEOUT 60)
+
+# Other suites of this folder (scenario loader, run records) are owned elsewhere.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenario.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/scenario.cmake)
+endif()

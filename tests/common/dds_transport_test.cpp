@@ -1,0 +1,213 @@
+// Transport profiles and the participant factory. Creates participants: run inside `unshare -n`.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include "hil/PlantStatePubSubTypes.h"
+#include "hil/common/dds/all.hpp"
+
+namespace hdds = hil::common::dds;
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::IPLocator;
+
+namespace {
+
+hdds::TransportOptions profile(const std::string& name) {
+  hdds::TransportOptions transport;
+  transport.profile = name;
+  return transport;
+}
+
+// The message of the std::runtime_error `make` throws, or "" if it does not throw.
+template <class F>
+std::string error_of(F make) {
+  try {
+    make();
+  } catch (const std::runtime_error& error) {
+    return error.what();
+  }
+  return "";
+}
+
+// Local addresses of every UDP socket of this network namespace, from /proc/net/udp (hex, as the
+// kernel prints them: 0100007F is 127.0.0.1). Inside `unshare -n` these are only ours.
+std::vector<std::string> udp_local_addresses() {
+  std::ifstream table("/proc/net/udp");
+  std::vector<std::string> addresses;
+  std::string line;
+  std::getline(table, line);  // header
+  while (std::getline(table, line)) {
+    std::istringstream fields(line);
+    std::string slot;
+    std::string local;
+    fields >> slot >> local;
+    addresses.push_back(local.substr(0, local.find(':')));
+  }
+  return addresses;
+}
+
+}  // namespace
+
+TEST(dds_transport, LoopbackQosHasNoMulticastAndOnlyLoopbackLocators) {
+  const auto qos = hdds::participant_qos(profile("loopback"), "t");
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  ASSERT_EQ(qos.transport().user_transports.size(), 2u);
+  EXPECT_NE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(
+                qos.transport().user_transports[0]),
+            nullptr);
+  auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
+      qos.transport().user_transports[1]);
+  ASSERT_NE(udp, nullptr);
+  EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{"127.0.0.1"});
+  EXPECT_GE(udp->maxInitialPeersRange, 12u);
+  const auto& builtin = qos.wire_protocol().builtin;
+  EXPECT_TRUE(builtin.metatrafficMulticastLocatorList.empty());
+  EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+  ASSERT_EQ(builtin.metatrafficUnicastLocatorList.size(), 1u);
+  EXPECT_EQ(IPLocator::ip_to_string(*builtin.metatrafficUnicastLocatorList.begin()), "127.0.0.1");
+  ASSERT_EQ(builtin.initialPeersList.size(), 1u);
+  EXPECT_EQ(IPLocator::ip_to_string(*builtin.initialPeersList.begin()), "127.0.0.1");
+  EXPECT_EQ(builtin.discovery_config.leaseDuration.seconds, 3);
+  EXPECT_EQ(qos.name().to_string(), "t");
+}
+
+TEST(dds_transport, LoopbackWithoutSharedMemoryIsUdpOnly) {
+  auto transport = profile("loopback");
+  transport.shared_memory = false;
+  const auto qos = hdds::participant_qos(transport, "t");
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);
+  EXPECT_NE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
+                qos.transport().user_transports[0]),
+            nullptr);
+}
+
+TEST(dds_transport, LanQosUsesTheInterfaceAndThePeers) {
+  auto transport = profile("lan");
+  transport.interface_address = "127.0.0.1";
+  transport.peers = {"127.0.0.2", "127.0.0.3:7412"};
+  const auto qos = hdds::participant_qos(transport, "t");
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);  // no shared memory
+  const auto& builtin = qos.wire_protocol().builtin;
+  EXPECT_TRUE(builtin.metatrafficMulticastLocatorList.empty());
+  ASSERT_EQ(builtin.initialPeersList.size(), 3u);
+  auto peer = builtin.initialPeersList.begin();
+  EXPECT_EQ(IPLocator::ip_to_string(*peer), "127.0.0.1");
+  ++peer;
+  EXPECT_EQ(IPLocator::ip_to_string(*peer), "127.0.0.2");
+  EXPECT_EQ(peer->port, 0u);
+  ++peer;
+  EXPECT_EQ(peer->port, 7412u);
+}
+
+TEST(dds_transport, DiscoveryServerQosIsAClientOfTheServer) {
+  auto transport = profile("discovery-server");
+  transport.discovery_server = "127.0.0.1:11811";
+  const auto qos = hdds::participant_qos(transport, "t");
+  const auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  EXPECT_EQ(discovery.discoveryProtocol, eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT);
+  ASSERT_EQ(discovery.m_DiscoveryServers.size(), 1u);
+  const auto& server = *discovery.m_DiscoveryServers.begin();
+  ASSERT_EQ(server.metatrafficUnicastLocatorList.size(), 1u);
+  EXPECT_EQ(server.metatrafficUnicastLocatorList.begin()->port, 11811u);
+  EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+}
+
+TEST(dds_transport, RejectsBadProfilesAndAddressesWithClearMessages) {
+  EXPECT_NE(error_of([] {
+              hdds::participant_qos(profile("carrier-pigeon"), "t");
+            }).find("unknown transport profile 'carrier-pigeon'"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { hdds::participant_qos(profile("lan"), "t"); }).find("--interface"),
+            std::string::npos);
+  auto lan = profile("lan");
+  lan.interface_address = "eth0";
+  EXPECT_NE(error_of([&] { hdds::participant_qos(lan, "t"); }).find("'lan': --interface 'eth0'"),
+            std::string::npos);
+  lan.interface_address = "127.0.0.1";
+  lan.peers = {"10.0.0.300"};
+  EXPECT_NE(error_of([&] { hdds::participant_qos(lan, "t"); }).find("--peer '10.0.0.300'"),
+            std::string::npos);
+  auto server = profile("discovery-server");
+  server.discovery_server = "127.0.0.1";
+  EXPECT_NE(error_of([&] { hdds::participant_qos(server, "t"); }).find("has no port"),
+            std::string::npos);
+  server.discovery_server = "10.1.2.3:11811";
+  EXPECT_NE(error_of([&] { hdds::participant_qos(server, "t"); }).find("--interface is required"),
+            std::string::npos);
+  // The factory itself rejects the same way, and a bad domain id.
+  EXPECT_NE(error_of([] { hdds::Participant p(profile("wifi"), 1, "t"); }).find("'wifi'"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of([] { hdds::Participant p(profile("loopback"), 233, "t"); }).find("domain id 233"),
+      std::string::npos);
+}
+
+TEST(dds_transport, FactoryCreatesEveryProfile) {
+  const int domain = hdds::domain_id_for_this_process();
+  {
+    hdds::Participant p(profile("loopback"), domain, "loopback-shm");
+    EXPECT_NE(p.native(), nullptr);
+    EXPECT_EQ(p.guid_prefix().size(), 35u);  // 12 bytes as "xx." x 12 minus the last dot
+  }
+  {
+    auto transport = profile("loopback");
+    transport.shared_memory = false;
+    hdds::Participant p(transport, domain, "loopback-udp");
+    EXPECT_NE(p.native(), nullptr);
+  }
+  {
+    auto transport = profile("lan");
+    transport.interface_address = "127.0.0.1";
+    hdds::Participant p(transport, domain, "lan");
+    EXPECT_NE(p.native(), nullptr);
+  }
+  {
+    auto transport = profile("discovery-server");
+    transport.discovery_server = "127.0.0.1:11811";  // no server running: creation still works
+    hdds::Participant p(transport, domain, "ds-client");
+    EXPECT_NE(p.native(), nullptr);
+  }
+}
+
+TEST(dds_transport, TransportFromCommonOptions) {
+  hil::common::CommonOptions options;
+  options.transport = "lan";
+  options.interface_address = "192.168.1.5";
+  hdds::TransportExtras extras;
+  extras.peers = {"192.168.1.6"};
+  extras.no_shm = true;
+  const auto transport = hdds::transport_from(options, extras);
+  EXPECT_EQ(transport.profile, "lan");
+  EXPECT_EQ(transport.interface_address, "192.168.1.5");
+  EXPECT_EQ(transport.peers, extras.peers);
+  EXPECT_FALSE(transport.shared_memory);
+  EXPECT_NE(hdds::describe(transport).find("no multicast"), std::string::npos);
+}
+
+TEST(dds_transport, LoopbackParticipantOpensOnlyLoopbackSockets) {
+  hdds::Participant p(profile("loopback"), hdds::domain_id_for_this_process(), "sockets");
+  auto writer = p.make_writer<hil::PlantState, hil::PlantStatePubSubType>("hil/plant/state",
+                                                                          hdds::per_step_qos());
+  const auto addresses = udp_local_addresses();
+  EXPECT_FALSE(addresses.empty());
+  for (const auto& address : addresses) {
+    EXPECT_EQ(address, "0100007F") << "a UDP socket is bound to a non-loopback address";
+  }
+}
+
+TEST(dds_transport, DomainIdsPerRunStayInRange) {
+  EXPECT_EQ(hdds::domain_id_for_seed(0), 1);
+  EXPECT_EQ(hdds::domain_id_for_seed(199), 200);
+  EXPECT_EQ(hdds::domain_id_for_seed(200), 1);
+  const int mine = hdds::domain_id_for_this_process();
+  EXPECT_GE(mine, 1);
+  EXPECT_LE(mine, 200);
+}
