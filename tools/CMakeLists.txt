@@ -1,1 +1,6 @@
-# placeholder: filled in by the component's owner
+# Tools of the testbench.
+#   hil-latency — DDS ping-pong latency probe on the per-step topic QoS (docs/latency.md)
+add_executable(hil-latency latency/main.cpp latency/stats.cpp)
+target_include_directories(hil-latency PRIVATE latency)
+target_link_libraries(hil-latency PRIVATE hil::dds hil::process nlohmann_json::nlohmann_json
+  hil::warnings)
