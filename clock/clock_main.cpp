@@ -68,12 +68,23 @@ class ClockMaster {
               static_cast<std::uint64_t>(monotonic_ns());
     if (run_id_ == 0) run_id_ = 1;
     for (std::size_t i = 0; i < options.required.size(); ++i) index_[options.required[i]] = i;
+    // Acks come from the ends of the step's causal chain (docs/lockstep.md): the plant (its ack of
+    // k follows u_k and delta_k) and the recorder; without a plant in the barrier, from everyone.
+    for (const auto& name : options.required) {
+      if (name == names::kPlant || name == names::kRecorder) acknowledging_.push_back(name);
+    }
+    if (std::find(acknowledging_.begin(), acknowledging_.end(), names::kPlant) ==
+        acknowledging_.end()) {
+      acknowledging_ = options.required;
+    }
     peers_.resize(options.required.size());
 
     config_writer_ = p.make_writer<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
                                                                              hdds::durable_qos());
     tick_writer_ = p.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(topics::kTick,
                                                                            hdds::per_step_qos(32));
+    control_writer_ = p.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(
+        topics::kControl, hdds::per_step_qos(32));
     status_writer_ = p.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
         topics::kStatus, hdds::status_qos());
     status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
@@ -127,6 +138,7 @@ class ClockMaster {
     config.mode(hil::CLOCK_MODE_LOCKSTEP);
     config.real_time_factor(options_.rtf);
     for (const auto& name : options_.required) config.required().push_back(name);
+    for (const auto& name : acknowledging_) config.acknowledging().push_back(name);
     config_writer_.write(config);
     log_->info("run {}: scenario {} ({}), required: {}", run_id_, scenario_.name,
                config.scenario_digest().to_string(), join(options_.required));
@@ -193,7 +205,11 @@ class ClockMaster {
                         current_step_ + 1);  // as fast as possible: from this thread
   }
 
-  std::uint32_t all_acked() const { return (1u << options_.required.size()) - 1u; }
+  std::uint32_t all_acked() const {
+    std::uint32_t mask = 0;
+    for (const auto& name : acknowledging_) mask |= 1u << index_.at(name);
+    return mask;
+  }
 
   // With step_mutex_ held.
   void publish_tick_locked(hil::TickKind kind, std::uint64_t step) {
@@ -212,7 +228,15 @@ class ClockMaster {
     tick.dt_ns(dt_ns_);
     tick.wall_time_ns(monotonic_ns());
     tick.abort(kind == hil::TICK_STOP && !abort_reason_.empty());
-    tick_writer_.write(tick);
+    if (kind == hil::TICK_STEP) tick_writer_.write(tick);
+    if (kind != hil::TICK_STEP || step == 0) control_writer_.write(tick);
+  }
+
+  std::string matching_summary() const {
+    return "endpoint matching: " + std::to_string(control_writer_.matched_count()) + " of " +
+           std::to_string(options_.required.size()) + " readers of " + topics::kControl + ", " +
+           std::to_string(ack_reader_.matched_count()) + " of " +
+           std::to_string(acknowledging_.size()) + " writers of " + topics::kAck;
   }
 
   bool wait_until_ready() {
@@ -241,19 +265,18 @@ class ClockMaster {
           }
         }
       }
-      const bool matched = tick_writer_.matched_count() >= options_.required.size() &&
-                           ack_reader_.matched_count() >= options_.required.size();
+      const bool matched = control_writer_.matched_count() >= options_.required.size() &&
+                           ack_reader_.matched_count() >= acknowledging_.size();
       if (waiting.empty() && matched) return true;
       const auto now = Clock::now();
       if (now >= deadline) {
         abort_reason_ = "required participants did not become ready within " +
-                        std::to_string(options_.wait_timeout_s) + " s: " +
-                        (waiting.empty() ? std::string("endpoints not matched") : join(waiting));
+                        std::to_string(options_.wait_timeout_s) +
+                        " s: " + (waiting.empty() ? matching_summary() : join(waiting));
         return false;
       }
       if (now >= next_notice) {
-        log_->info("waiting for {}",
-                   waiting.empty() ? std::string("endpoint matching") : join(waiting));
+        log_->info("waiting for {}", waiting.empty() ? matching_summary() : join(waiting));
         next_notice = now + std::chrono::seconds(1);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -294,8 +317,8 @@ class ClockMaster {
           if (now >= due) publish_tick_locked(hil::TICK_STEP, next);
         } else if (!paused_ && !step_complete_ && now - step_started_ns_ > step_timeout_ns) {
           std::vector<std::string> missing;
-          for (std::size_t i = 0; i < options_.required.size(); ++i) {
-            if ((acked_ & (1u << i)) == 0u) missing.push_back(options_.required[i]);
+          for (const auto& name : acknowledging_) {
+            if ((acked_ & (1u << index_.at(name))) == 0u) missing.push_back(name);
           }
           abort_reason_ = "step " + std::to_string(current_step_) + " not completed within " +
                           std::to_string(options_.step_timeout_s) + " s: no acknowledgement from " +
@@ -406,10 +429,12 @@ class ClockMaster {
   const std::uint64_t steps_;
   const std::int64_t dt_ns_;
   std::uint64_t run_id_ = 0;
-  std::map<std::string, std::size_t> index_;
+  std::map<std::string, std::size_t> index_;  // position in options_.required
+  std::vector<std::string> acknowledging_;
   std::unique_ptr<hdds::Participant> participant_;
   hdds::Writer<hil::RunConfig, hil::RunConfigPubSubType> config_writer_;
   hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> tick_writer_;
+  hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> control_writer_;
   hdds::Writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_writer_;
   hdds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
   hdds::Reader<hil::StepAck, hil::StepAckPubSubType> ack_reader_;

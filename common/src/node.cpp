@@ -104,9 +104,10 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
         if (status.participant().to_string() == names::kClock) clock_seen_ns_.store(monotonic_ns());
       });
 
-  // Every participant reads the ticks: TICK_STOP ends its run even if it does not step on ticks.
-  tick_reader_ = p.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
-      topics::kTick, dds::per_step_qos(32),
+  // Every participant reads the control ticks: TICK_STOP ends its run even if it does not step on
+  // ticks.
+  control_reader_ = p.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
+      topics::kControl, dds::per_step_qos(32),
       [this](const hil::ClockTick& tick, const dds::SampleInfo& info) {
         on_tick_sample(tick, info);
       });
@@ -230,14 +231,24 @@ const Scenario& NodeRuntime::accept_run_config() {
   scenario_ = std::move(run_scenario);
   run_config_ = config;
   run_id_.store(config.run_id());
+  for (const auto& who : config.acknowledging()) {
+    if (who.to_string() == name_) acknowledging_ = true;
+  }
   log_->info("run {}: scenario {} ({}), {} steps of {} ns", config.run_id(),
              config.scenario_name().to_string(), config.scenario_digest().to_string(),
              config.steps(), config.dt_ns());
   return scenario_;
 }
 
-void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick) {
+void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick,
+                                  bool every_step) {
   on_tick_ = std::move(on_tick);  // set before READY; ticks of this run come only after it
+  if (!every_step) return;
+  tick_reader_ = participant_->make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
+      topics::kTick, dds::per_step_qos(32),
+      [this](const hil::ClockTick& tick, const dds::SampleInfo& info) {
+        on_tick_sample(tick, info);
+      });
 }
 
 void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info) {
@@ -271,6 +282,8 @@ void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleIn
 }
 
 void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
+  last_step_.store(step);
+  if (!acknowledging_) return;
   hil::StepAck a;
   a.stamp().run_id(run_id_.load());
   a.stamp().step(step);
@@ -279,7 +292,6 @@ void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
   a.compute_ns(compute_ns);
   a.ok(ok);
   ack_writer_.write(a);
-  last_step_.store(step);
 }
 
 bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,

@@ -34,7 +34,8 @@ class PlantNode {
         [this](const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
           on_output(output, info);
         });
-    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); });
+    // Only the start (tick 0) matters to the plant: later states follow its own integration.
+    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, false);
   }
 
   // Readers of PlantState in this run: the controller, and the recorder if it is in the barrier.

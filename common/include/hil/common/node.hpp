@@ -40,6 +40,7 @@ inline constexpr const char* kRecorder = "recorder";
 }  // namespace names
 namespace topics {
 inline constexpr const char* kTick = "hil/clock/tick";
+inline constexpr const char* kControl = "hil/clock/control";
 inline constexpr const char* kAck = "hil/clock/ack";
 inline constexpr const char* kRunConfig = "hil/run/config";
 inline constexpr const char* kStatus = "hil/participant/status";
@@ -98,11 +99,15 @@ class NodeRuntime {
   std::uint64_t run_id() const { return run_id_; }
   const hil::RunConfig& run_config() const { return run_config_; }
 
-  // The node's tick handler: runs in the DDS listener thread for every TICK_STEP of this run. Every
-  // runtime reads the ticks anyway: TICK_STOP ends the run (wait_for_end returns), TICK_PAUSE and
-  // TICK_RESUME update the status. Set it before READY.
-  void subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick);
-  // Publishes "step k done" (topic hil/clock/ack).
+  // Subscribes to every tick (topic hil/clock/tick); `on_tick` runs in the DDS listener thread for
+  // each TICK_STEP of this run. Only a node that steps on ticks subscribes (the controller); every
+  // runtime reads hil/clock/control anyway: its TICK_STEP 0 reaches `on_tick` too (if set),
+  // TICK_STOP ends the run (wait_for_end returns), TICK_PAUSE and TICK_RESUME update the status.
+  // Call before READY. With every_step = false only TICK_STEP 0 (the start, from hil/clock/control)
+  // reaches `on_tick`.
+  void subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick, bool every_step = true);
+  // Publishes "step k done" (topic hil/clock/ack) if this node is in RunConfig.acknowledging; the
+  // others' completion is implied by causality (docs/lockstep.md), so they publish nothing.
   void ack(std::uint64_t step, std::int64_t compute_ns, bool ok = true);
 
   // Lifecycle state published in the heartbeat (and at once on change).
@@ -141,7 +146,9 @@ class NodeRuntime {
   dds::Writer<hil::StepAck, hil::StepAckPubSubType> ack_writer_;
   dds::Reader<hil::RunConfig, hil::RunConfigPubSubType> config_reader_;
   dds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
+  dds::Reader<hil::ClockTick, hil::ClockTickPubSubType> control_reader_;
   dds::Reader<hil::ClockTick, hil::ClockTickPubSubType> tick_reader_;
+  bool acknowledging_ = false;
 
   std::function<void(const hil::ClockTick&)> on_tick_;
 
