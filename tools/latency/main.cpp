@@ -54,7 +54,14 @@ struct Options {
   int match_timeout_ms = 10000;
   int idle_timeout_ms = 30000;  // pong: exit after this long without a ping
   std::string json;
+  bool no_data_sharing = false;
 };
+
+hdds::TransportOptions transport_of(const Options& options) {
+  hdds::TransportOptions transport = hdds::transport_from(options.common, options.extras);
+  transport.data_sharing = !options.no_data_sharing;
+  return transport;
+}
 
 hdds::WakeMode wake_mode(const Options& options) {
   return options.mode == "waitset" ? hdds::WakeMode::kWaitSet : hdds::WakeMode::kListener;
@@ -63,8 +70,8 @@ hdds::WakeMode wake_mode(const Options& options) {
 // ------------------------------------------------------------------------------------------ pong
 
 int run_pong(const Options& options, const std::shared_ptr<spdlog::logger>& log) {
-  hdds::Participant participant(hdds::transport_from(options.common, options.extras),
-                                options.common.domain_id, "hil-latency-pong");
+  hdds::Participant participant(transport_of(options), options.common.domain_id,
+                                "hil-latency-pong");
   log->info("pong: domain {}, {}, wake {}", participant.domain_id(),
             hdds::describe(participant.transport()), options.mode);
   ProbeWriter pong = participant.make_writer<hil::LatencyProbe, hil::LatencyProbePubSubType>(
@@ -176,8 +183,8 @@ void print(const char* label, const hil::tools::LatencySummary& s) {
 }
 
 int run_ping(const Options& options, const std::shared_ptr<spdlog::logger>& log) {
-  hdds::Participant participant(hdds::transport_from(options.common, options.extras),
-                                options.common.domain_id, "hil-latency-ping");
+  hdds::Participant participant(transport_of(options), options.common.domain_id,
+                                "hil-latency-ping");
   log->info("ping: domain {}, {}, wake {}", participant.domain_id(),
             hdds::describe(participant.transport()), options.mode);
   ProbeWriter ping = participant.make_writer<hil::LatencyProbe, hil::LatencyProbePubSubType>(
@@ -270,9 +277,12 @@ int run_ping(const Options& options, const std::shared_ptr<spdlog::logger>& log)
   const auto round_trip = hil::tools::summarize(round_trip_us);
   const bool shm = participant.transport().profile == hdds::kLoopbackProfile &&
                    participant.transport().shared_memory;
-  std::printf("hil-latency: %zu samples (+%zu warmup), lost %zu, stale %zu, %.2f s; %s, wake %s\n",
-              round_trip.count, options.warmup, lost, stale, wall_s,
-              hdds::describe(participant.transport()).c_str(), options.mode.c_str());
+  std::printf(
+      "hil-latency: %zu samples (+%zu warmup), lost %zu, stale %zu, %.2f s; %s, data-sharing %s, "
+      "wake %s\n",
+      round_trip.count, options.warmup, lost, stale, wall_s,
+      hdds::describe(participant.transport()).c_str(),
+      participant.data_sharing_allowed() ? "auto" : "off", options.mode.c_str());
   print("one-way latency [us]", one_way);
   print("round trip [us]", round_trip);
   std::fflush(stdout);
@@ -288,6 +298,7 @@ int run_ping(const Options& options, const std::shared_ptr<spdlog::logger>& log)
                           {"domain", participant.domain_id()},
                           {"transport", participant.transport().profile},
                           {"shared_memory", shm},
+                          {"data_sharing", participant.data_sharing_allowed()},
                           {"wake", options.mode},
                           {"qos", "per-step (reliable, volatile, keep-last 8, synchronous)"},
                           {"one_way_us", to_json(one_way)},
@@ -327,6 +338,9 @@ std::vector<std::string> pong_arguments(const Options& options) {
   if (options.extras.no_shm) {
     args.emplace_back("--no-shm");
   }
+  if (options.no_data_sharing) {
+    args.emplace_back("--no-data-sharing");
+  }
   return args;
 }
 
@@ -360,6 +374,8 @@ int main(int argc, char** argv) {
                  "pong: exit after this long without a ping")
       ->check(CLI::Range(1, 3600000))
       ->capture_default_str();
+  app.add_flag("--no-data-sharing", options.no_data_sharing,
+               "loopback with shared memory: samples over the SHM transport, not data-sharing");
   app.add_option("--json", options.json, "also write the results to this JSON file");
   if (const int status = hil::common::parse_command_line(app, argc, argv); status >= 0) {
     return status;

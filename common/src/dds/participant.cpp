@@ -66,7 +66,8 @@ Participant::~Participant() {
 bool Participant::data_sharing_allowed() const {
   // Data-sharing is a shared-memory path of its own, independent of the SHM transport: without
   // this, a "UDP only" participant still delivers bounded types through /dev/shm.
-  return transport_.profile == kLoopbackProfile && transport_.shared_memory;
+  return transport_.profile == kLoopbackProfile && transport_.shared_memory &&
+         transport_.data_sharing;
 }
 
 std::string Participant::guid_prefix() const {

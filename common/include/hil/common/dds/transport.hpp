@@ -34,6 +34,9 @@ struct TransportOptions {
   std::vector<std::string> peers;
   std::string discovery_server;  // discovery-server: "a.b.c.d:port" of server id 0
   bool shared_memory = true;     // loopback: false = UDPv4 on 127.0.0.1 only
+  // loopback with shared memory: let Fast DDS use data-sharing (AUTO) for bounded types. False:
+  // the SHM transport carries them (for comparison in hil-latency --no-data-sharing).
+  bool data_sharing = true;
   // Participant liveliness (how fast a vanished participant is removed).
   std::int32_t lease_ms = 3000;
   std::int32_t announcement_ms = 500;
