@@ -120,9 +120,10 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
          "discovery; unset it or use --transport discovery-server");
   }
 
-  // Every transport-related field below is set explicitly; nothing is left to the built-in
+  // Starts from the library default (never a default-constructed QoS), then sets every transport
+  // field explicitly; nothing is left to the built-in
   // transports (UDP multicast on every interface) or to XML profiles.
-  fdds::DomainParticipantQos qos;
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
   qos.name(participant_name);
   qos.transport().use_builtin_transports = false;
   qos.transport().user_transports.clear();
