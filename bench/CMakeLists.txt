@@ -3,3 +3,7 @@
 add_executable(hil-bench-cores cores_bench.cpp)
 target_link_libraries(hil-bench-cores PRIVATE hil::sim benchmark::benchmark hil::warnings)
 target_compile_definitions(hil-bench-cores PRIVATE HIL_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/distributed/CMakeLists.txt)
+  add_subdirectory(distributed)
+endif()

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <spdlog/sinks/sink.h>
@@ -155,6 +157,12 @@ void print_summary(const nlohmann::json& m) {
   }
 }
 
+// SIGUSR1 / SIGUSR2 to hil-run: forwarded to hil-clock (pause / resume).
+std::atomic<int> g_pause_request{0};  // +1 pause, -1 resume
+extern "C" void on_pause_signal(int signal_number) {
+  g_pause_request.store(signal_number == SIGUSR1 ? 1 : -1);
+}
+
 void remove_previous_outputs(const std::string& dir) {
   std::error_code ec;
   for (const char* file : {"metrics.json", "timeseries.csv", "figures.gp", "fig1_tracking.png",
@@ -242,6 +250,13 @@ int main(int argc, char** argv) {
   if (opt.quiet) log->sinks().front()->set_level(spdlog::level::warn);
   common::Shutdown::install();
   ::signal(SIGPIPE, SIG_IGN);
+  {
+    struct sigaction action {};
+    action.sa_handler = on_pause_signal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGUSR1, &action, nullptr);
+    sigaction(SIGUSR2, &action, nullptr);
+  }
 
   const std::set<std::string> shm_before = launcher::dds_shm_files();
   const int domain = opt.domain >= 0
@@ -300,6 +315,7 @@ int main(int argc, char** argv) {
     try {
       launcher::spawn(child);
       log->debug("started {} (pid {}): {}", child.name, child.pid, join_command(child.argv));
+      log->info("started {} (pid {})", child.name, child.pid);
     } catch (const std::exception& e) {
       log->error("{}", e.what());
       stop_all(SIGKILL);
@@ -365,7 +381,7 @@ int main(int argc, char** argv) {
   // Supervise until every child has exited and the recorder is done, all bounded.
   const double dt_s = static_cast<double>(scenario.dt_ns()) * 1e-9;
   const double run_budget_s = static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0));
-  const std::int64_t overall_deadline_ns =
+  std::int64_t overall_deadline_ns =
       launcher_start_ns + static_cast<std::int64_t>((opt.wait_timeout_s + 30.0 + run_budget_s) * 1e9);
   constexpr std::int64_t kSecond = 1'000'000'000;
   bool interrupted = false;
@@ -374,7 +390,8 @@ int main(int argc, char** argv) {
   std::int64_t kill_sent_ns = 0;
   std::int64_t children_done_ns = 0;
   bool recorder_nudged = false;
-  bool clean_clock_exit = false;
+  double grace_s = 1.5;
+  std::int64_t paused_since_ns = 0;
   std::int64_t next_wait_report_ns = launcher_start_ns + kSecond;
   std::int64_t next_progress_ns = 0, next_flush_ns = 0;
   std::uint64_t rate_steps = 0;
@@ -395,12 +412,30 @@ int main(int argc, char** argv) {
         const bool is_clock = child.name == common::names::kClock;
         if ((child.exit_status != 0 || is_clock) && failure_ns == 0) {
           failure_ns = now;
-          clean_clock_exit = is_clock && child.exit_status == 0;
+          // The clock's clean exit: the others finish on TICK_STOP. The clock killed: the nodes
+          // notice its silent heartbeat after 0.5 s, but a node whose writes to the dead clock's
+          // shared-memory port block (Fast DDS's port health check, ~1 s) notices later; hil-run
+          // knows at once, so it ends them after 0.6 s. Any other failure: the clock ends the run.
+          grace_s = is_clock ? (child.exit_status == 0 ? 3.0 : 0.6) : 1.5;
         }
       }
       any_running = any_running || child.running;
     }
     if (!any_running && children_done_ns == 0) children_done_ns = now;
+    // Pause / resume: forwarded to the clock; paused time does not count against the deadline.
+    if (const int request = g_pause_request.exchange(0); request != 0 && !children.empty()) {
+      const launcher::Child& clock = children.front();
+      if (clock.running) {
+        ::kill(clock.pid, request > 0 ? SIGUSR1 : SIGUSR2);
+        log->info("{} the run (signal forwarded to hil-clock, pid {})", request > 0 ? "pausing" : "resuming", clock.pid);
+        if (request > 0 && paused_since_ns == 0) paused_since_ns = now;
+        if (request < 0 && paused_since_ns != 0) {
+          overall_deadline_ns += now - paused_since_ns;
+          paused_since_ns = 0;
+        }
+      }
+    }
+    if (paused_since_ns != 0) overall_deadline_ns += now - std::exchange(paused_since_ns, now);
     if (recorder_done.load() && recorder_status != common::kExitOk && failure_ns == 0) failure_ns = now;
 
     if (common::Shutdown::requested() && !interrupted) {
@@ -411,11 +446,11 @@ int main(int argc, char** argv) {
         term_sent_ns = now;
       }
     }
-    // Escalation: the clock's clean exit gives the others 3 s to end on their own, a failure 1.5 s
+    // Escalation: after the clock's exit or a failure the others get grace_s to end on their own
     // (the protocol ends them within about 0.5 s; a process that died before the clock saw it is
     // noticed only here), then SIGTERM, then 3 s later SIGKILL.
     if (any_running && term_sent_ns == 0 &&
-        ((failure_ns != 0 && now - failure_ns > (clean_clock_exit ? 3 : 1.5) * static_cast<double>(kSecond)) ||
+        ((failure_ns != 0 && static_cast<double>(now - failure_ns) > grace_s * static_cast<double>(kSecond)) ||
          now > overall_deadline_ns)) {
       log->warn("{}: stopping the remaining processes (SIGTERM)",
                 now > overall_deadline_ns ? "the run exceeded its deadline" : "the run is over");
@@ -437,7 +472,7 @@ int main(int argc, char** argv) {
     if (!any_running && recorder_done.load()) break;
 
     // What the run is waiting for (before step 0).
-    if (recorder && recorder->tick0_ns() == 0 && now >= next_wait_report_ns && !interrupted) {
+    if (recorder && recorder->tick0_ns() == 0 && now >= next_wait_report_ns && !interrupted && failure_ns == 0) {
       next_wait_report_ns = now + kSecond;
       const auto peers = recorder->peers();
       std::vector<std::string> missing;
@@ -554,6 +589,7 @@ int main(int argc, char** argv) {
                              {"exit_status", child.exit_status},
                              {"exit", launcher::describe_exit(child)},
                              {"max_rss_kb", child.max_rss_kb},
+                             {"exit_unix_ns", child.exit_unix_ns},
                              {"rejected_samples", rejected_of(child.name)},
                              {"log", child.name + ".log"}};
   }

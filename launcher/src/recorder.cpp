@@ -240,13 +240,14 @@ int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
     error = e.what();
     return common::Shutdown::requested() ? common::kExitInterrupted : common::kExitFailure;
   }
+  // Only TICK_STEP 0 (from hil/clock/control): the start, for the startup time and the wall time.
   runtime_.subscribe_ticks([this](const hil::ClockTick& tick) {
     last_tick_.store(tick.stamp().step());
     if (tick.stamp().step() == 0) {
       std::int64_t expected = 0;
       tick0_ns_.compare_exchange_strong(expected, common::monotonic_ns());
     }
-  });
+  }, /*every_step=*/false);  // the recorder steps on the samples; it needs only the start
   // READY only once the writers of all five topics are matched: a reliable volatile writer does
   // not deliver to a reader it has not matched yet.
   const auto deadline = std::chrono::steady_clock::now() + match_timeout;

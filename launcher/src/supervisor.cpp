@@ -10,6 +10,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <deque>
 #include <fstream>
 #include <stdexcept>
@@ -60,6 +61,19 @@ void write_all(int fd, const char* text, std::size_t size) {
 }
 
 }  // namespace
+
+std::string owner_segment(const std::string& name) {
+  std::string base = name;
+  if (starts_with(base, "sem.")) base.erase(0, 4);
+  for (const char* suffix : {"_mutex", "_el"}) {
+    const std::size_t n = std::strlen(suffix);
+    if (base.size() > n && base.compare(base.size() - n, n, suffix) == 0) {
+      base.erase(base.size() - n);
+      break;
+    }
+  }
+  return base;
+}
 
 void spawn(Child& child) {
   if (child.argv.empty()) throw std::runtime_error(child.name + ": nothing to start");
@@ -137,6 +151,9 @@ bool poll(Child& child) {
   if (result != child.pid) return false;
   child.running = false;
   child.exit_ns = common::monotonic_ns();
+  timespec now{};
+  clock_gettime(CLOCK_REALTIME, &now);
+  child.exit_unix_ns = static_cast<std::int64_t>(now.tv_sec) * 1000000000LL + now.tv_nsec;
   child.max_rss_kb = usage.ru_maxrss;
   if (WIFEXITED(status)) {
     child.exit_status = WEXITSTATUS(status);
@@ -236,7 +253,7 @@ std::vector<std::string> remove_stale_dds_shm(const std::set<std::string>& befor
   if (candidates.empty()) return removed;
   const std::set<std::string> used = shm_files_in_use(shm_dir, ::getpid());
   for (const auto& name : candidates) {
-    if (used.count(name) != 0) continue;
+    if (used.count(name) != 0 || used.count(owner_segment(name)) != 0) continue;
     if (::unlink((shm_dir + "/" + name).c_str()) == 0) removed.push_back(name);
   }
   return removed;

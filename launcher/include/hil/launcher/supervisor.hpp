@@ -24,6 +24,7 @@ struct Child {
   long max_rss_kb = 0;         // peak resident set size (wait4 ru_maxrss)
   std::int64_t start_ns = 0;   // CLOCK_MONOTONIC
   std::int64_t exit_ns = 0;
+  std::int64_t exit_unix_ns = 0;  // CLOCK_REALTIME at the exit (comparable across processes)
 };
 
 // Forks and execs `child.argv` in a new process group (pgid = pid), stdin from /dev/null, stdout and
@@ -53,6 +54,10 @@ std::set<std::string> dds_shm_files(const std::string& shm_dir = "/dev/shm");
 // Names of files under `shm_dir` that a live process other than `ignore_pid` has open (/proc/*/fd)
 // or mapped (/proc/*/maps).
 std::set<std::string> shm_files_in_use(const std::string& shm_dir = "/dev/shm", pid_t ignore_pid = 0);
+// The segment a helper file belongs to: sem.fastrtps_port7411_mutex and fastrtps_port7411_el ->
+// fastrtps_port7411 (a port's mutex is held open only while the port is opened, so it counts as in
+// use while its segment is). Other names map to themselves.
+std::string owner_segment(const std::string& name);
 // Removes the Fast DDS files that are not in `before` and are used by no live process. Call it
 // after this process deleted its own participants: Fast DDS keeps the segments of peers mapped in
 // a process-wide cache after that, so this process's own mappings are not counted (unlinking a

@@ -1,0 +1,50 @@
+# Distributed tests: hil-run and the four node executables as real processes over real Fast DDS.
+# Each script re-runs itself inside a private network namespace (unshare -n) unless it already is in
+# one; every wait is bounded; processes and /dev/shm files are cleaned up. Label: integration.
+add_executable(hil-inject hil_inject.cpp)
+target_link_libraries(hil-inject PRIVATE hil::node hil::warnings)
+add_executable(hil-shm-check hil_shm_check.cpp)
+target_link_libraries(hil-shm-check PRIVATE hil::launcher hil::warnings)
+set_target_properties(hil-inject hil-shm-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-inject hil-shm-check)
+set(HIL_DISTRIBUTED_ENV
+  HIL_BIN=${CMAKE_BINARY_DIR}/bin
+  HIL_TEST_BIN=${CMAKE_BINARY_DIR}/tests
+  HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+
+# hil_distributed_test(NAME script [args...] TIMEOUT s)
+function(hil_distributed_test name timeout script)
+  add_test(NAME distributed.${name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARGN})
+  # RUN_SERIAL: a run is five busy processes; two at once on CI's two cores starve heartbeats
+  # (500 ms limit) and fail runs that would pass.
+  set_tests_properties(distributed.${name} PROPERTIES
+    LABELS integration
+    RUN_SERIAL TRUE
+    TIMEOUT ${timeout}
+    ENVIRONMENT "${HIL_DISTRIBUTED_ENV}")
+endfunction()
+
+# Bit-for-bit equality with hil-sim for every scenario file (Example 9 twice: two distributed runs
+# identical).
+file(GLOB HIL_SCENARIO_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.toml)
+foreach(scenario ${HIL_SCENARIO_FILES})
+  get_filename_component(stem ${scenario} NAME_WE)
+  if(stem STREQUAL "example9-deadzone")
+    hil_distributed_test(equals_sim.${stem} 240 equals_sim.sh ${scenario} --twice)
+  else()
+    hil_distributed_test(equals_sim.${stem} 180 equals_sim.sh ${scenario})
+  endif()
+endforeach()
+
+# Started by hand, without the launcher; and hil-run --external plant with a hand-started plant.
+hil_distributed_test(by_hand 180 by_hand.sh)
+# Faults.
+foreach(victim clock plant actuator controller)
+  hil_distributed_test(kill_${victim} 120 kill.sh ${victim})
+endforeach()
+hil_distributed_test(sigint_launcher 120 sigint.sh)
+hil_distributed_test(missing_participant 60 missing.sh)
+hil_distributed_test(config_mismatch 60 mismatch.sh)
+hil_distributed_test(rejected_samples 120 inject.sh)
