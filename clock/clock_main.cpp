@@ -15,6 +15,8 @@
 
 #include "hil/common/node.hpp"
 
+#include <spdlog/fmt/fmt.h>
+
 namespace {
 
 using namespace hil::common;
@@ -271,7 +273,7 @@ class ClockMaster {
       const auto now = Clock::now();
       if (now >= deadline) {
         abort_reason_ = "required participants did not become ready within " +
-                        std::to_string(options_.wait_timeout_s) +
+                        fmt::format("{:g}", options_.wait_timeout_s) +
                         " s: " + (waiting.empty() ? matching_summary() : join(waiting));
         return false;
       }
@@ -321,8 +323,8 @@ class ClockMaster {
             if ((acked_ & (1u << index_.at(name))) == 0u) missing.push_back(name);
           }
           abort_reason_ = "step " + std::to_string(current_step_) + " not completed within " +
-                          std::to_string(options_.step_timeout_s) + " s: no acknowledgement from " +
-                          join(missing);
+                          fmt::format("{:g}", options_.step_timeout_s) +
+                          " s: no acknowledgement from " + join(missing);
           break;
         }
       }

@@ -12,8 +12,9 @@ jobs=$(nproc 2>/dev/null || echo 2)
 cmake --preset release
 cmake --build --preset release -j "$jobs"
 
-# Fast DDS leaves /dev/shm files when a process is killed; count them before and after.
-shm_before=$(ls /dev/shm 2>/dev/null | grep -cE '^(fastrtps_|sem\.fastrtps_|fast_datasharing_)' || true)
+# Fast DDS leaves /dev/shm files when a process is killed; list them before and after.
+shm_files() { ls /dev/shm 2>/dev/null | grep -E '^(fastrtps_|sem\.fastrtps_|fast_datasharing_)' | sort || true; }
+shm_before=$(shm_files)
 
 status=0
 unshare -n -- bash -c '
@@ -25,8 +26,11 @@ unshare -n -- bash -c '
   ctest --preset release -j 2 "$@"
 ' ctest-in-namespace "$@" || status=$?
 
-shm_after=$(ls /dev/shm 2>/dev/null | grep -cE '^(fastrtps_|sem\.fastrtps_|fast_datasharing_)' || true)
-if [ "$shm_after" -gt "$shm_before" ]; then
-  echo "test.sh: the tests left $((shm_after - shm_before)) Fast DDS files in /dev/shm" >&2
+# Every test process has exited now: a Fast DDS file that appeared during the tests is a leftover
+# (the tests clean up after themselves; this is the safety net). Name it and remove it.
+left=$(comm -13 <(printf '%s\n' "$shm_before") <(shm_files) | grep . || true)
+if [ -n "$left" ]; then
+  echo "test.sh: removing Fast DDS files the tests left in /dev/shm: $(echo $left)" >&2
+  for f in $left; do rm -f "/dev/shm/$f"; done
 fi
 exit "$status"

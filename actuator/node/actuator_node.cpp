@@ -41,8 +41,11 @@ class ActuatorNode {
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) ++readers;
     }
-    return output_writer_.wait_for_matched(readers, timeout) &&
-           command_reader_.wait_for_matched(1, timeout);
+    return rt_.wait_until(
+        [&] {
+          return output_writer_.matched_count() >= readers && command_reader_.matched_count() >= 1;
+        },
+        timeout);
   }
 
  private:

@@ -139,29 +139,46 @@ void NodeRuntime::publish_status() {
 
 void NodeRuntime::heartbeat_loop() {
   while (!stop_heartbeat_.load()) {
+    // Watch the clock before publishing: a write can block (a dead peer's shared-memory port), and
+    // the check must not wait behind it.
+    check_clock_alive();
     publish_status();
     const auto deadline = std::chrono::steady_clock::now() + timing_.heartbeat;
     while (!stop_heartbeat_.load() && std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    // The clock's heartbeat, once seen during a run, must keep coming.
-    const std::int64_t seen = clock_seen_ns_.load();
-    hil::LifecycleState state;
-    {
-      std::lock_guard<std::mutex> lock(status_mutex_);
-      state = status_.state();
-    }
-    const bool in_run =
-        state == hil::STATE_READY || state == hil::STATE_RUNNING || state == hil::STATE_PAUSED;
-    if (in_run && seen != 0 && !ended_.load()) {
-      const auto age = std::chrono::nanoseconds(monotonic_ns() - seen);
-      if (age > timing_.peer_lost) {
-        fail("lost the clock: no heartbeat for " +
-             std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(age).count()) +
-             " ms");
-      }
+      check_clock_alive();
     }
   }
+}
+
+void NodeRuntime::check_clock_alive() {
+  // The clock's heartbeat, once seen during a run, must keep coming.
+  const std::int64_t seen = clock_seen_ns_.load();
+  hil::LifecycleState state;
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    state = status_.state();
+  }
+  const bool in_run =
+      state == hil::STATE_READY || state == hil::STATE_RUNNING || state == hil::STATE_PAUSED;
+  if (!in_run || seen == 0 || ended_.load()) return;
+  const auto age = std::chrono::nanoseconds(monotonic_ns() - seen);
+  if (age > timing_.peer_lost) {
+    fail("lost the clock: no heartbeat for " +
+         std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(age).count()) +
+         " ms");
+  }
+}
+
+bool NodeRuntime::wait_until(const std::function<bool()>& condition,
+                             std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!condition()) {
+    if (ended_.load() || Shutdown::requested() || std::chrono::steady_clock::now() >= deadline)
+      return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
 }
 
 void NodeRuntime::set_state(hil::LifecycleState state, const std::string& message) {
@@ -188,7 +205,7 @@ const Scenario& NodeRuntime::accept_run_config() {
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) {
       throw std::runtime_error("no run configuration on " + std::string(topics::kRunConfig) +
-                               " within " + std::to_string(options_.config_timeout_s) +
+                               " within " + fmt::format("{:g}", options_.config_timeout_s) +
                                " s (is hil-clock running on domain " +
                                std::to_string(options_.common.domain_id) + "?)");
     }

@@ -51,10 +51,14 @@ class ControllerNode {
       if (name.to_string() == names::kRecorder) recorder = true;
     }
     const std::size_t command_readers = recorder ? 2 : 1;
-    return command_writer_.wait_for_matched(command_readers, timeout) &&
-           (!recorder || (reference_writer_.wait_for_matched(1, timeout) &&
-                          diagnostics_writer_.wait_for_matched(1, timeout))) &&
-           state_reader_.wait_for_matched(1, timeout);
+    return rt_.wait_until(
+        [&] {
+          return command_writer_.matched_count() >= command_readers &&
+                 state_reader_.matched_count() >= 1 &&
+                 (!recorder || (reference_writer_.matched_count() >= 1 &&
+                                diagnostics_writer_.matched_count() >= 1));
+        },
+        timeout);
   }
 
  private:

@@ -44,8 +44,11 @@ class PlantNode {
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) ++readers;
     }
-    return state_writer_.wait_for_matched(readers, timeout) &&
-           output_reader_.wait_for_matched(1, timeout);
+    return rt_.wait_until(
+        [&] {
+          return state_writer_.matched_count() >= readers && output_reader_.matched_count() >= 1;
+        },
+        timeout);
   }
 
  private:

@@ -144,8 +144,12 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
 
   if (transport.profile == kLoopbackProfile) {
     if (transport.shared_memory) {
-      qos.transport().user_transports.push_back(
-          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+      auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+      // A write to the port of a process that died blocks for this long before Fast DDS declares
+      // the port dead (default 1000 ms): it delayed a node's notice of a killed peer past 1 s.
+      // 250 ms stays well above a busy but live reader's response time on a loaded 2-core machine.
+      shm->healthy_check_timeout_ms(250);
+      qos.transport().user_transports.push_back(shm);
     }
     qos.transport().user_transports.push_back(udp_transport("127.0.0.1"));
     discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::SIMPLE;

@@ -124,6 +124,11 @@ class NodeRuntime {
   // Logs and counts a rejected sample with a reason (non-finite value, out of range ...).
   void reject(const char* topic, const dds::SampleInfo& info, const std::string& why);
 
+  // Polls `condition` every 10 ms until it holds (true), or the timeout passes, the run ends or a
+  // shutdown is requested (false). For bounded waits that must still react to TICK_STOP and
+  // signals.
+  bool wait_until(const std::function<bool()>& condition, std::chrono::milliseconds timeout);
+
   // Ends the run with an error: status ERROR with `message`, wait_for_end returns kExitFailure.
   void fail(const std::string& message);
   // Blocks until TICK_STOP (exit 0, or 1 if the clock aborted), fail() (1), the clock's heartbeat
@@ -133,6 +138,7 @@ class NodeRuntime {
 
  private:
   void heartbeat_loop();
+  void check_clock_alive();
   void on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info);
   void publish_status();
   void end(int exit_code, const std::string& reason);
