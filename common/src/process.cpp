@@ -73,6 +73,12 @@ std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::
   logger->set_level(spdlog::level::from_str(level));
   logger->flush_on(spdlog::level::warn);
   spdlog::register_logger(logger);
+  // Log files are read while a run goes on (tail -f, the tests): flush the rest every second.
+  static const bool periodic_flush = [] {
+    spdlog::flush_every(std::chrono::seconds(1));
+    return true;
+  }();
+  (void)periodic_flush;
   return logger;
 }
 
