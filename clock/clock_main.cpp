@@ -338,14 +338,21 @@ class ClockMaster {
         std::lock_guard<std::mutex> lock(peers_mutex_);
         const std::int64_t now = monotonic_ns();
         std::string reason;
-        for (std::size_t i = 0; i < peers_.size() && reason.empty(); ++i) {
-          if (peers_[i].state == hil::STATE_ERROR) {
+        // A dead peer can stall the others' heartbeat writes (a write to its shared-memory port
+        // blocks until Fast DDS declares the port dead): name the one silent the longest.
+        std::size_t stalest = peers_.size();
+        for (std::size_t i = 0; i < peers_.size(); ++i) {
+          if (peers_[i].state == hil::STATE_ERROR && reason.empty()) {
             reason = options_.required[i] + " reported an error: " + peers_[i].message;
-          } else if (now - peers_[i].seen_ns > lost_ns) {
-            reason = options_.required[i] + " lost: no heartbeat for " +
-                     std::to_string((now - peers_[i].seen_ns) / 1'000'000) + " ms (pid " +
-                     std::to_string(peers_[i].pid) + " on " + peers_[i].host + ")";
+          } else if (now - peers_[i].seen_ns > lost_ns &&
+                     (stalest == peers_.size() || peers_[i].seen_ns < peers_[stalest].seen_ns)) {
+            stalest = i;
           }
+        }
+        if (reason.empty() && stalest < peers_.size()) {
+          reason = options_.required[stalest] + " lost: no heartbeat for " +
+                   std::to_string((now - peers_[stalest].seen_ns) / 1'000'000) + " ms (pid " +
+                   std::to_string(peers_[stalest].pid) + " on " + peers_[stalest].host + ")";
         }
         if (!reason.empty()) {
           std::lock_guard<std::mutex> step_lock(step_mutex_);

@@ -1,6 +1,6 @@
 // hil-run: starts a scenario's processes on this machine (hil-clock, hil-plant, hil-actuator,
-// hil-controller), records the run in-process as participant "recorder", waits, and collects the run
-// folder (the same format as hil-sim's). docs/running-distributed.md.
+// hil-controller), records the run in-process as participant "recorder", waits, and collects the
+// run folder (the same format as hil-sim's). docs/running-distributed.md.
 #include <signal.h>
 #include <unistd.h>
 
@@ -72,8 +72,10 @@ std::string default_scenario() {
 // "%.4g" for people, "%.17g" (exact) for command lines.
 std::string format_number(double value, bool exact = false) {
   char buffer[64];
-  if (exact) std::snprintf(buffer, sizeof buffer, "%.17g", value);
-  else std::snprintf(buffer, sizeof buffer, "%.4g", value);
+  if (exact)
+    std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  else
+    std::snprintf(buffer, sizeof buffer, "%.4g", value);
   return buffer;
 }
 std::string format_mb(double kb) {
@@ -89,8 +91,10 @@ std::string shell_quote(const std::string& arg) {
   }
   std::string quoted = "'";
   for (const char c : arg) {
-    if (c == '\'') quoted += "'\\''";
-    else quoted += c;
+    if (c == '\'')
+      quoted += "'\\''";
+    else
+      quoted += c;
   }
   return quoted + "'";
 }
@@ -115,12 +119,18 @@ long self_vm_hwm_kb() {
 
 const char* state_name(hil::LifecycleState state) {
   switch (state) {
-    case hil::STATE_STARTING: return "STARTING";
-    case hil::STATE_READY: return "READY";
-    case hil::STATE_RUNNING: return "RUNNING";
-    case hil::STATE_PAUSED: return "PAUSED";
-    case hil::STATE_FINISHED: return "FINISHED";
-    case hil::STATE_ERROR: return "ERROR";
+    case hil::STATE_STARTING:
+      return "STARTING";
+    case hil::STATE_READY:
+      return "READY";
+    case hil::STATE_RUNNING:
+      return "RUNNING";
+    case hil::STATE_PAUSED:
+      return "PAUSED";
+    case hil::STATE_FINISHED:
+      return "FINISHED";
+    case hil::STATE_ERROR:
+      return "ERROR";
   }
   return "?";
 }
@@ -150,8 +160,9 @@ void print_summary(const nlohmann::json& m) {
     const std::string pid = p["pid"].is_null() ? "-" : std::to_string(p["pid"].get<long>());
     const std::string rss =
         p["max_rss_kb"].is_null() ? "-" : format_mb(p["max_rss_kb"].get<double>());
-    const std::string rejected =
-        p["rejected_samples"].is_null() ? "-" : std::to_string(p["rejected_samples"].get<std::uint64_t>());
+    const std::string rejected = p["rejected_samples"].is_null()
+                                     ? "-"
+                                     : std::to_string(p["rejected_samples"].get<std::uint64_t>());
     std::printf("%-12s %8s  %-20s %10s %9s\n", name.c_str(), pid.c_str(),
                 p["exit"].get<std::string>().c_str(), rss.c_str(), rejected.c_str());
   }
@@ -165,9 +176,9 @@ extern "C" void on_pause_signal(int signal_number) {
 
 void remove_previous_outputs(const std::string& dir) {
   std::error_code ec;
-  for (const char* file : {"metrics.json", "timeseries.csv", "figures.gp", "fig1_tracking.png",
-                           "fig2_theta_q.png", "fig3_control.png", "fig5_adaptive.png",
-                           "hil-run.log"}) {
+  for (const char* file :
+       {"metrics.json", "timeseries.csv", "figures.gp", "fig1_tracking.png", "fig2_theta_q.png",
+        "fig3_control.png", "fig5_adaptive.png", "hil-run.log"}) {
     fs::remove(fs::path(dir) / file, ec);
   }
   for (const char* name : {"clock", "plant", "actuator", "controller", "recorder"}) {
@@ -180,8 +191,9 @@ void remove_previous_outputs(const std::string& dir) {
 
 int main(int argc, char** argv) {
   const std::int64_t launcher_start_ns = common::monotonic_ns();
-  CLI::App app{"hil-run: run a scenario distributed over DDS (hil-clock, hil-plant, hil-actuator, "
-               "hil-controller and a recorder), and write its run folder"};
+  CLI::App app{
+      "hil-run: run a scenario distributed over DDS (hil-clock, hil-plant, hil-actuator, "
+      "hil-controller and a recorder), and write its run folder"};
   Options opt;
   app.add_option("scenario", opt.scenario_path,
                  "scenario file (TOML); default " + default_scenario());
@@ -192,8 +204,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"plant", "actuator", "controller"}));
   app.add_option("--set", opt.overrides,
                  "override a scenario key: KEY=VALUE (repeatable), e.g. run.duration_s=100");
-  auto* rtf_option = app.add_option("--rtf", opt.rtf, "real-time factor of the lockstep clock (0 = as fast as possible)")
-                         ->check(CLI::Range(0.0, 1000.0));
+  auto* rtf_option =
+      app.add_option("--rtf", opt.rtf,
+                     "real-time factor of the lockstep clock (0 = as fast as possible)")
+          ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--domain", opt.domain, "DDS domain id (default: a free one picked for this run)")
       ->check(CLI::Range(0, 232));
   app.add_flag("--no-figures", opt.no_figures, "skip the gnuplot figures");
@@ -206,15 +220,19 @@ int main(int argc, char** argv) {
                  "how long the clock waits for every participant to be READY")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
-  app.add_option("--step-timeout-s", opt.step_timeout_s, "a step not acknowledged within this ends the run")
+  app.add_option("--step-timeout-s", opt.step_timeout_s,
+                 "a step not acknowledged within this ends the run")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
   app.add_option("--transport", opt.transport, "transport profile of every process")
       ->check(CLI::IsMember({"loopback", "lan", "discovery-server"}))
       ->capture_default_str();
-  app.add_option("--interface", opt.interface_address, "lan profile: IPv4 address of the interface");
-  app.add_option("--peer", opt.peers, "lan profile: unicast discovery peer a.b.c.d[:port] (repeatable)");
-  app.add_flag("--no-shm", opt.no_shm, "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
+  app.add_option("--interface", opt.interface_address,
+                 "lan profile: IPv4 address of the interface");
+  app.add_option("--peer", opt.peers,
+                 "lan profile: unicast discovery peer a.b.c.d[:port] (repeatable)");
+  app.add_flag("--no-shm", opt.no_shm,
+               "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
   if (const int status = common::parse_command_line(app, argc, argv); status >= 0) return status;
   opt.rtf_given = rtf_option->count() > 0;
   if (opt.scenario_path.empty()) opt.scenario_path = default_scenario();
@@ -259,10 +277,11 @@ int main(int argc, char** argv) {
   }
 
   const std::set<std::string> shm_before = launcher::dds_shm_files();
-  const int domain = opt.domain >= 0
-                         ? opt.domain
-                         : launcher::pick_free_domain(static_cast<std::uint64_t>(::getpid()) ^
-                                                      static_cast<std::uint64_t>(launcher_start_ns / 1000));
+  const int domain =
+      opt.domain >= 0
+          ? opt.domain
+          : launcher::pick_free_domain(static_cast<std::uint64_t>(::getpid()) ^
+                                       static_cast<std::uint64_t>(launcher_start_ns / 1000));
   const std::set<std::string> external(opt.external.begin(), opt.external.end());
   const std::string bin = launcher::executable_dir();
   const bool show_progress = !opt.quiet && (opt.progress || ::isatty(STDERR_FILENO) != 0);
@@ -282,16 +301,17 @@ int main(int argc, char** argv) {
     child.name = name;
     child.argv = {bin + "/hil-" + name, "--scenario", scenario_file};
     child.argv.insert(child.argv.end(), transport_args.begin(), transport_args.end());
-    child.argv.insert(child.argv.end(), {"--log-level", opt.log_level, "--log-file",
-                                         run_dir + "/" + name + ".log"});
+    child.argv.insert(child.argv.end(),
+                      {"--log-level", opt.log_level, "--log-file", run_dir + "/" + name + ".log"});
     child.argv.insert(child.argv.end(), extra.begin(), extra.end());
     child.console_path = run_dir + "/" + name + ".stderr";
     return child;
   };
   {
-    std::vector<std::string> clock_args = {"--wait-timeout-s", format_number(opt.wait_timeout_s, true),
-                                           "--step-timeout-s", format_number(opt.step_timeout_s, true),
-                                           "--required", "plant,actuator,controller,recorder"};
+    std::vector<std::string> clock_args = {
+        "--wait-timeout-s", format_number(opt.wait_timeout_s, true),
+        "--step-timeout-s", format_number(opt.step_timeout_s, true),
+        "--required",       "plant,actuator,controller,recorder"};
     if (opt.rtf_given) clock_args.insert(clock_args.end(), {"--rtf", format_number(opt.rtf, true)});
     children.push_back(make_child(common::names::kClock, clock_args));
   }
@@ -300,8 +320,9 @@ int main(int argc, char** argv) {
   }
   for (const auto& child : children) {
     if (::access(child.argv[0].c_str(), X_OK) != 0) {
-      log->error("{}: not found or not executable (hil-run starts the processes found next to itself)",
-                 child.argv[0]);
+      log->error(
+          "{}: not found or not executable (hil-run starts the processes found next to itself)",
+          child.argv[0]);
       return common::kExitFailure;
     }
   }
@@ -331,14 +352,16 @@ int main(int argc, char** argv) {
   }
   for (const char* name : kNodeNames) {
     if (external.count(name) == 0) continue;
-    std::vector<std::string> command = {bin + "/hil-" + std::string(name), "--scenario", scenario_file};
+    std::vector<std::string> command = {bin + "/hil-" + std::string(name), "--scenario",
+                                        scenario_file};
     command.insert(command.end(), transport_args.begin(), transport_args.end());
-    std::fprintf(stderr,
-                 "hil-run: the %s is external: start it yourself within %s s (on another machine: copy "
-                 "%s there, or leave out --scenario to take the run's configuration; use a transport "
-                 "that reaches this machine):\n  %s\n",
-                 name, format_number(opt.wait_timeout_s).c_str(), scenario_file.c_str(),
-                 join_command(command).c_str());
+    std::fprintf(
+        stderr,
+        "hil-run: the %s is external: start it yourself within %s s (on another machine: copy "
+        "%s there, or leave out --scenario to take the run's configuration; use a transport "
+        "that reaches this machine):\n  %s\n",
+        name, format_number(opt.wait_timeout_s).c_str(), scenario_file.c_str(),
+        join_command(command).c_str());
   }
 
   // The recorder, in this process.
@@ -353,7 +376,8 @@ int main(int argc, char** argv) {
   node_options.transport_extras.no_shm = opt.no_shm;
   node_options.config_timeout_s = opt.wait_timeout_s + 5.0;
   common::NodeTiming timing;
-  timing.config_timeout = std::chrono::milliseconds(static_cast<std::int64_t>((opt.wait_timeout_s + 5.0) * 1000));
+  timing.config_timeout =
+      std::chrono::milliseconds(static_cast<std::int64_t>((opt.wait_timeout_s + 5.0) * 1000));
   timing.match_timeout = timing.config_timeout;
   auto recorder_log = common::make_logger("recorder", opt.log_level, node_options.common.log_file);
   recorder_log->sinks().front()->set_level(spdlog::level::warn);
@@ -365,7 +389,8 @@ int main(int argc, char** argv) {
   std::atomic<bool> recorder_done{false};
   std::thread recorder_thread;
   try {
-    runtime = std::make_unique<common::NodeRuntime>(common::names::kRecorder, node_options, recorder_log, timing);
+    runtime = std::make_unique<common::NodeRuntime>(common::names::kRecorder, node_options,
+                                                    recorder_log, timing);
     recorder = std::make_unique<launcher::Recorder>(*runtime, scenario, run_dir);
     recorder_thread = std::thread([&] {
       recorder_status = recorder->run(timing.match_timeout, recorder_error);
@@ -380,9 +405,11 @@ int main(int argc, char** argv) {
 
   // Supervise until every child has exited and the recorder is done, all bounded.
   const double dt_s = static_cast<double>(scenario.dt_ns()) * 1e-9;
-  const double run_budget_s = static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0));
+  const double run_budget_s =
+      static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0));
   std::int64_t overall_deadline_ns =
-      launcher_start_ns + static_cast<std::int64_t>((opt.wait_timeout_s + 30.0 + run_budget_s) * 1e9);
+      launcher_start_ns +
+      static_cast<std::int64_t>((opt.wait_timeout_s + 30.0 + run_budget_s) * 1e9);
   constexpr std::int64_t kSecond = 1'000'000'000;
   bool interrupted = false;
   std::int64_t failure_ns = 0;    // first child failure, or clock exit
@@ -391,6 +418,7 @@ int main(int argc, char** argv) {
   std::int64_t children_done_ns = 0;
   bool recorder_nudged = false;
   double grace_s = 1.5;
+  bool failed_run = false;  // a child exited non-zero or was killed
   std::int64_t paused_since_ns = 0;
   std::int64_t next_wait_report_ns = launcher_start_ns + kSecond;
   std::int64_t next_progress_ns = 0, next_flush_ns = 0;
@@ -416,7 +444,11 @@ int main(int argc, char** argv) {
           // notice its silent heartbeat after 0.5 s, but a node whose writes to the dead clock's
           // shared-memory port block (Fast DDS's port health check, ~1 s) notices later; hil-run
           // knows at once, so it ends them after 0.6 s. Any other failure: the clock ends the run.
-          grace_s = is_clock ? (child.exit_status == 0 ? 3.0 : 0.6) : 1.5;
+          // A node that died (killed, crashed, failed): the clock names it within about 0.5 s, but
+          // writes to its dead shared-memory port can stall the others; hil-run knows at once and
+          // has already named it, so the rest get 0.3 s before SIGTERM.
+          grace_s = is_clock ? (child.exit_status == 0 ? 3.0 : 0.3) : 0.3;
+          failed_run = failed_run || child.exit_status != 0;
         }
       }
       any_running = any_running || child.running;
@@ -427,7 +459,8 @@ int main(int argc, char** argv) {
       const launcher::Child& clock = children.front();
       if (clock.running) {
         ::kill(clock.pid, request > 0 ? SIGUSR1 : SIGUSR2);
-        log->info("{} the run (signal forwarded to hil-clock, pid {})", request > 0 ? "pausing" : "resuming", clock.pid);
+        log->info("{} the run (signal forwarded to hil-clock, pid {})",
+                  request > 0 ? "pausing" : "resuming", clock.pid);
         if (request > 0 && paused_since_ns == 0) paused_since_ns = now;
         if (request < 0 && paused_since_ns != 0) {
           overall_deadline_ns += now - paused_since_ns;
@@ -436,11 +469,13 @@ int main(int argc, char** argv) {
       }
     }
     if (paused_since_ns != 0) overall_deadline_ns += now - std::exchange(paused_since_ns, now);
-    if (recorder_done.load() && recorder_status != common::kExitOk && failure_ns == 0) failure_ns = now;
+    if (recorder_done.load() && recorder_status != common::kExitOk && failure_ns == 0)
+      failure_ns = now;
 
     if (common::Shutdown::requested() && !interrupted) {
       interrupted = true;
-      log->warn("interrupted (signal {}): stopping every process", common::Shutdown::signal_number());
+      log->warn("interrupted (signal {}): stopping every process",
+                common::Shutdown::signal_number());
       if (term_sent_ns == 0) {
         stop_all(SIGTERM);
         term_sent_ns = now;
@@ -450,15 +485,19 @@ int main(int argc, char** argv) {
     // (the protocol ends them within about 0.5 s; a process that died before the clock saw it is
     // noticed only here), then SIGTERM, then 3 s later SIGKILL.
     if (any_running && term_sent_ns == 0 &&
-        ((failure_ns != 0 && static_cast<double>(now - failure_ns) > grace_s * static_cast<double>(kSecond)) ||
+        ((failure_ns != 0 &&
+          static_cast<double>(now - failure_ns) > grace_s * static_cast<double>(kSecond)) ||
          now > overall_deadline_ns)) {
       log->warn("{}: stopping the remaining processes (SIGTERM)",
                 now > overall_deadline_ns ? "the run exceeded its deadline" : "the run is over");
       stop_all(SIGTERM);
       term_sent_ns = now;
     }
-    if (any_running && term_sent_ns != 0 && kill_sent_ns == 0 && now - term_sent_ns > 3 * kSecond) {
-      log->warn("processes still running 3 s after SIGTERM: SIGKILL");
+    // After a failure a process stuck in teardown (blocked on a dead peer's port) gets 0.5 s.
+    const std::int64_t kill_after_ns = failed_run ? kSecond / 2 : 3 * kSecond;
+    if (any_running && term_sent_ns != 0 && kill_sent_ns == 0 &&
+        now - term_sent_ns > kill_after_ns) {
+      log->warn("processes still running {} s after SIGTERM: SIGKILL", failed_run ? "0.5" : "3");
       stop_all(SIGKILL);
       kill_sent_ns = now;
     }
@@ -472,7 +511,8 @@ int main(int argc, char** argv) {
     if (!any_running && recorder_done.load()) break;
 
     // What the run is waiting for (before step 0).
-    if (recorder && recorder->tick0_ns() == 0 && now >= next_wait_report_ns && !interrupted && failure_ns == 0) {
+    if (recorder && recorder->tick0_ns() == 0 && now >= next_wait_report_ns && !interrupted &&
+        failure_ns == 0) {
       next_wait_report_ns = now + kSecond;
       const auto peers = recorder->peers();
       std::vector<std::string> missing;
@@ -480,7 +520,8 @@ int main(int argc, char** argv) {
         const auto it = peers.find(name);
         const bool ext = external.count(name) != 0;
         if (it == peers.end()) {
-          missing.push_back(std::string(name) + (ext ? " (external, not seen yet)" : " (not seen yet)"));
+          missing.push_back(std::string(name) +
+                            (ext ? " (external, not seen yet)" : " (not seen yet)"));
         } else if (it->second.state != hil::STATE_READY && it->second.state != hil::STATE_RUNNING) {
           missing.push_back(std::string(name) + " (" + state_name(it->second.state) +
                             (it->second.message.empty() ? "" : ": " + it->second.message) + ")");
@@ -500,7 +541,8 @@ int main(int argc, char** argv) {
       next_progress_ns = now + kSecond / 4;
       const std::uint64_t done = recorder->steps_recorded();
       if (rate_ns != 0 && now > rate_ns) {
-        const double instant = static_cast<double>(done - rate_steps) / (static_cast<double>(now - rate_ns) * 1e-9);
+        const double instant =
+            static_cast<double>(done - rate_steps) / (static_cast<double>(now - rate_ns) * 1e-9);
         rate = rate == 0 ? instant : 0.5 * rate + 0.5 * instant;
       }
       rate_steps = done;
@@ -551,8 +593,8 @@ int main(int argc, char** argv) {
     failure += (failure.empty() ? "" : "; ") + std::string("clock: ") + clock_peer->second.message;
   }
   for (const auto& [name, peer] : peers) {
-    if (name != common::names::kClock && external.count(name) != 0 && peer.state == hil::STATE_ERROR &&
-        !peer.message.empty()) {
+    if (name != common::names::kClock && external.count(name) != 0 &&
+        peer.state == hil::STATE_ERROR && !peer.message.empty()) {
       failure += (failure.empty() ? "" : "; ") + name + ": " + peer.message;
     }
   }
@@ -560,24 +602,30 @@ int main(int argc, char** argv) {
     failure += (failure.empty() ? "" : "; ") + std::string("recorder: ") + recorder_error;
   }
   std::string end_reason;
-  if (complete) end_reason = "completed";
-  else if (interrupted) end_reason = "interrupted";
-  else end_reason = "failed: " + (failure.empty() ? std::string("the run ended early") : failure);
+  if (complete)
+    end_reason = "completed";
+  else if (interrupted)
+    end_reason = "interrupted";
+  else
+    end_reason = "failed: " + (failure.empty() ? std::string("the run ended early") : failure);
 
   const std::int64_t tick0 = recorder ? recorder->tick0_ns() : 0;
   const std::int64_t last = recorder ? recorder->last_step_ns() : 0;
-  const double wall_time_s = tick0 != 0 && last > tick0 ? static_cast<double>(last - tick0) * 1e-9 : 0.0;
+  const double wall_time_s =
+      tick0 != 0 && last > tick0 ? static_cast<double>(last - tick0) * 1e-9 : 0.0;
   nlohmann::json m = recorder ? recorder->metrics().finish(wall_time_s, complete, end_reason)
                               : common::MetricsAccumulator(scenario).finish(0, false, end_reason);
   const std::uint64_t steps_done = recorder ? recorder->steps_recorded() : 0;
   m["mode"] = "distributed";
   m["steps_per_s"] = wall_time_s > 0 ? nlohmann::json(static_cast<double>(steps_done) / wall_time_s)
                                      : nlohmann::json(nullptr);
-  m["startup_s"] = tick0 != 0 ? nlohmann::json(static_cast<double>(tick0 - launcher_start_ns) * 1e-9)
-                              : nlohmann::json(nullptr);
+  m["startup_s"] = tick0 != 0
+                       ? nlohmann::json(static_cast<double>(tick0 - launcher_start_ns) * 1e-9)
+                       : nlohmann::json(nullptr);
   m["domain_id"] = domain;
   m["run_id"] = run_id;
-  m["transport"] = opt.transport + (opt.transport == "loopback" ? (opt.no_shm ? " (udp)" : " (shm+udp)") : "");
+  m["transport"] =
+      opt.transport + (opt.transport == "loopback" ? (opt.no_shm ? " (udp)" : " (shm+udp)") : "");
   nlohmann::json processes = nlohmann::json::object();
   auto rejected_of = [&](const std::string& name) -> nlohmann::json {
     const auto it = peers.find(name);
@@ -596,29 +644,32 @@ int main(int argc, char** argv) {
   for (const char* name : kNodeNames) {
     if (external.count(name) == 0) continue;
     const auto it = peers.find(name);
-    processes[name] = {{"pid", it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.pid)},
-                       {"host", it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.host)},
-                       {"external", true},
-                       {"exit_status", nullptr},
-                       {"exit", it == peers.end() ? "external, never seen"
-                                                  : std::string("external, last ") + state_name(it->second.state)},
-                       {"max_rss_kb", nullptr},
-                       {"rejected_samples", rejected_of(name)},
-                       {"log", nullptr}};
+    processes[name] = {
+        {"pid", it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.pid)},
+        {"host", it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.host)},
+        {"external", true},
+        {"exit_status", nullptr},
+        {"exit", it == peers.end() ? "external, never seen"
+                                   : std::string("external, last ") + state_name(it->second.state)},
+        {"max_rss_kb", nullptr},
+        {"rejected_samples", rejected_of(name)},
+        {"log", nullptr}};
   }
-  processes[common::names::kRecorder] = {{"pid", ::getpid()},
-                                         {"external", false},
-                                         {"exit_status", recorder_status},
-                                         {"exit", "exit " + std::to_string(recorder_status) + " (in hil-run)"},
-                                         {"max_rss_kb", recorder_rss_kb},
-                                         {"rejected_samples", recorder_rejected},
-                                         {"log", "recorder.log"}};
+  processes[common::names::kRecorder] = {
+      {"pid", ::getpid()},
+      {"external", false},
+      {"exit_status", recorder_status},
+      {"exit", "exit " + std::to_string(recorder_status) + " (in hil-run)"},
+      {"max_rss_kb", recorder_rss_kb},
+      {"rejected_samples", recorder_rejected},
+      {"log", "recorder.log"}};
   m["processes"] = processes;
   common::write_file_atomic(run_dir + "/metrics.json", m.dump(2) + "\n");
 
   if (!opt.no_figures && steps_done > 1) {
     std::string error;
-    if (!common::write_figures(run_dir, scenario.name + " (" + scenario.law + ", distributed)", error)) {
+    if (!common::write_figures(run_dir, scenario.name + " (" + scenario.law + ", distributed)",
+                               error)) {
       log->warn("{}", error);
     }
   }
