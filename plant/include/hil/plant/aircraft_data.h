@@ -52,7 +52,7 @@ inline constexpr double kDegreesPerRadian = 180.0 / kPi;
 
 // Medium transport aircraft of Stevens, Lewis and Johnson, "Aircraft Control and Simulation:
 // Dynamics, Controls Design, and Autonomous Systems", 3rd ed., Wiley 2015 (transport model), as
-// summarised in /work/shared/PAPER-NOTES.md, flaps and gear down (airdrop configuration):
+// summarised in the project brief's PAPER-NOTES.md, flaps and gear down (airdrop configuration):
 //   S = 2170 ft^2, c = 17.5 ft, m = 5.0e3 slug, I_yy = 4.1e6 slug ft^2,
 //   C_L_alpha = 0.085 /deg, C_m_alpha = -0.022 /deg, C_m_delta_e = -0.016 /deg (trailing edge
 //   down positive), C_m_q = -16 /rad (non-dimensional, per rad of q c/(2V)),
