@@ -24,15 +24,11 @@ last_exit_ns=$(jq "[.processes[] | select(.exit_unix_ns != null) | .exit_unix_ns
 end_ms=$(( (last_exit_ns - kill_ns) / 1000000 ))
 log "killed $victim (pid $pid) at row >= $at: every process gone after $end_ms ms, hil-run exited after $launcher_ms ms;" \
   "$(rows "$WORK/run/timeseries.csv") rows; end_reason: $(jqr "$m" .end_reason)"
-# The target is 1 s, and typical runs end 0.6-0.8 s after the kill. Writes to a dead process's
-# shared-memory port block in Fast DDS's port health check (default 1 s): a node's status write to
-# the dead process delays its exit (and, for a killed clock, its noticing the silent heartbeat; hil-run
-# sends SIGTERM 0.6 s after the clock's death). Until the SHM transport's healthy_check_timeout_ms is
-# lowered (common/src/dds/transport.cpp), outliers up to ~1.2 s occur on a loaded machine: the test
-# allows 1.5 s (HIL_KILL_LIMIT_MS) and says when a run is over 1 s.
-limit=${HIL_KILL_LIMIT_MS:-1500}
+# The issue's bound: the run ends within 1 s of the kill. Typical runs end 0.44-0.49 s after it; the
+# slowest seen, 0.82 s, is hil-run's escalation (SIGTERM 0.3 s after the death, SIGKILL 0.5 s later
+# for a survivor stuck writing to the dead process's shared-memory port). HIL_KILL_LIMIT_MS overrides.
+limit=${HIL_KILL_LIMIT_MS:-1000}
 [ "$end_ms" -le "$limit" ] || fail "the run ended $end_ms ms after the kill (limit $limit ms)"
-[ "$end_ms" -le 1000 ] || log "NOTE: over the 1 s target: $end_ms ms"
 grep -q "$victim killed by SIGKILL" "$WORK/launcher.out" || fail "hil-run's error does not name $victim: $(tail -n 30 "$WORK/launcher.out")"
 jq -e --arg v "$victim" '.complete == false and (.end_reason | contains($v + " killed by SIGKILL")) and
    .processes[$v].exit == "killed by SIGKILL" and
