@@ -87,8 +87,6 @@ class ClockMaster {
                                                                            hdds::per_step_qos(32));
     control_writer_ = p.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(
         topics::kControl, hdds::per_step_qos(32));
-    status_writer_ = p.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-        topics::kStatus, hdds::status_qos());
     status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
         topics::kStatus, hdds::status_qos(64),
         [this](const hil::ParticipantStatus& s, const hdds::SampleInfo&) { on_status(s); });
@@ -96,18 +94,16 @@ class ClockMaster {
         topics::kAck, hdds::per_step_qos(64),
         [this](const hil::StepAck& a, const hdds::SampleInfo& info) { on_ack(a, info); });
 
-    status_.participant(names::kClock);
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    status_.host(host);
-    status_.pid(static_cast<std::int32_t>(getpid()));
-    status_.run_id(run_id_);
-    heartbeat_ = std::thread([this] { heartbeat_loop(); });
+    status_ = std::make_unique<StatusPublisher>(p, names::kClock, std::chrono::milliseconds(100),
+                                                [this](hil::ParticipantStatus& status) {
+                                                  status.run_id(run_id_);
+                                                  status.last_step(last_step_.load());
+                                                });
+    status_->start();
   }
 
   ~ClockMaster() {
-    stop_heartbeat_.store(true);
-    if (heartbeat_.joinable()) heartbeat_.join();
+    status_.reset();
     participant_.reset();
   }
 
@@ -408,28 +404,7 @@ class ClockMaster {
   }
 
   void set_state(hil::LifecycleState state, const std::string& message) {
-    {
-      std::lock_guard<std::mutex> lock(status_mutex_);
-      status_.state(state);
-      status_.message(message.substr(0, 255));
-    }
-    publish_status();
-  }
-
-  void publish_status() {
-    std::lock_guard<std::mutex> lock(status_mutex_);
-    status_.heartbeat(status_.heartbeat() + 1);
-    status_.last_step(last_step_.load());
-    status_.wall_time_ns(monotonic_ns());
-    status_writer_.write(status_);
-  }
-
-  void heartbeat_loop() {
-    while (!stop_heartbeat_.load()) {
-      publish_status();
-      for (int i = 0; i < 10 && !stop_heartbeat_.load(); ++i)
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    status_->set_state(state, message);
   }
 
   const ClockOptions options_;
@@ -444,7 +419,6 @@ class ClockMaster {
   hdds::Writer<hil::RunConfig, hil::RunConfigPubSubType> config_writer_;
   hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> tick_writer_;
   hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> control_writer_;
-  hdds::Writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_writer_;
   hdds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
   hdds::Reader<hil::StepAck, hil::StepAckPubSubType> ack_reader_;
 
@@ -463,10 +437,7 @@ class ClockMaster {
   std::string abort_reason_;
   std::atomic<std::uint64_t> last_step_{0};
 
-  std::mutex status_mutex_;
-  hil::ParticipantStatus status_;
-  std::atomic<bool> stop_heartbeat_{false};
-  std::thread heartbeat_;
+  std::unique_ptr<StatusPublisher> status_;
 };
 
 }  // namespace

@@ -84,6 +84,70 @@ void add_node_options(CLI::App& app, NodeOptions& options) {
       ->capture_default_str();
 }
 
+StatusPublisher::StatusPublisher(dds::Participant& participant, const std::string& name,
+                                 std::chrono::milliseconds period,
+                                 std::function<void(hil::ParticipantStatus&)> fill,
+                                 std::function<void()> every_10ms)
+    : period_(period), fill_(std::move(fill)), every_10ms_(std::move(every_10ms)) {
+  writer_ = participant.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+      topics::kStatus, dds::status_qos());
+  status_.participant(name);
+  status_.host(host_name());
+  status_.pid(static_cast<std::int32_t>(getpid()));
+  status_.state(hil::STATE_STARTING);
+  status_.mode(hil::MODE_LOCKSTEP);
+}
+
+StatusPublisher::~StatusPublisher() {
+  stop();
+}
+
+void StatusPublisher::start() {
+  if (!thread_.joinable()) thread_ = std::thread([this] { loop(); });
+}
+
+void StatusPublisher::stop() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+bool StatusPublisher::set_state(hil::LifecycleState state, const std::string& message) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (status_.state() == state && status_.message().to_string() == message) return false;
+    status_.state(state);
+    status_.message(message.substr(0, 255));
+  }
+  publish();
+  return true;
+}
+
+hil::LifecycleState StatusPublisher::state() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return status_.state();
+}
+
+void StatusPublisher::publish() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (fill_) fill_(status_);
+  status_.heartbeat(status_.heartbeat() + 1);
+  status_.wall_time_ns(monotonic_ns());
+  writer_.write(status_);
+}
+
+void StatusPublisher::loop() {
+  while (!stop_.load()) {
+    // The watchdog first: a write can block (a dead peer's shared-memory port).
+    if (every_10ms_) every_10ms_();
+    publish();
+    const auto deadline = std::chrono::steady_clock::now() + period_;
+    while (!stop_.load() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (every_10ms_) every_10ms_();
+    }
+  }
+}
+
 NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
                          std::shared_ptr<spdlog::logger> log, NodeTiming timing)
     : name_(std::move(name)), options_(options), timing_(timing), log_(std::move(log)) {
@@ -92,8 +156,6 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
   log_->info("{}: domain {}, {}", name_, options.common.domain_id, dds::describe(transport));
   participant_ = std::make_unique<dds::Participant>(transport, options.common.domain_id, name_);
   auto& p = *participant_;
-  status_writer_ = p.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-      topics::kStatus, dds::status_qos());
   ack_writer_ =
       p.make_writer<hil::StepAck, hil::StepAckPubSubType>(topics::kAck, dds::per_step_qos(32));
   config_reader_ = p.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
@@ -112,53 +174,28 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
         on_tick_sample(tick, info);
       });
 
-  status_.participant(name_);
-  status_.host(host_name());
-  status_.pid(static_cast<std::int32_t>(getpid()));
-  status_.state(hil::STATE_STARTING);
-  status_.mode(hil::MODE_LOCKSTEP);
-  heartbeat_thread_ = std::thread([this] { heartbeat_loop(); });
+  status_ = std::make_unique<StatusPublisher>(
+      p, name_, timing_.heartbeat,
+      [this](hil::ParticipantStatus& status) {
+        status.run_id(run_id_.load());
+        status.last_step(last_step_.load());
+        status.rejected_samples(rejected_.load());
+      },
+      [this] { check_clock_alive(); });
+  status_->start();
 }
 
 NodeRuntime::~NodeRuntime() {
-  stop_heartbeat_.store(true);
-  if (heartbeat_thread_.joinable()) heartbeat_thread_.join();
-  publish_status();  // the final state
+  status_->stop();
+  status_->publish();  // the final state
+  status_.reset();
   participant_.reset();
-}
-
-void NodeRuntime::publish_status() {
-  std::lock_guard<std::mutex> lock(status_mutex_);
-  status_.run_id(run_id_.load());
-  status_.heartbeat(status_.heartbeat() + 1);
-  status_.last_step(last_step_.load());
-  status_.rejected_samples(rejected_.load());
-  status_.wall_time_ns(monotonic_ns());
-  status_writer_.write(status_);
-}
-
-void NodeRuntime::heartbeat_loop() {
-  while (!stop_heartbeat_.load()) {
-    // Watch the clock before publishing: a write can block (a dead peer's shared-memory port), and
-    // the check must not wait behind it.
-    check_clock_alive();
-    publish_status();
-    const auto deadline = std::chrono::steady_clock::now() + timing_.heartbeat;
-    while (!stop_heartbeat_.load() && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      check_clock_alive();
-    }
-  }
 }
 
 void NodeRuntime::check_clock_alive() {
   // The clock's heartbeat, once seen during a run, must keep coming.
   const std::int64_t seen = clock_seen_ns_.load();
-  hil::LifecycleState state;
-  {
-    std::lock_guard<std::mutex> lock(status_mutex_);
-    state = status_.state();
-  }
+  const hil::LifecycleState state = status_->state();
   const bool in_run =
       state == hil::STATE_READY || state == hil::STATE_RUNNING || state == hil::STATE_PAUSED;
   if (!in_run || seen == 0 || ended_.load()) return;
@@ -182,14 +219,9 @@ bool NodeRuntime::wait_until(const std::function<bool()>& condition,
 }
 
 void NodeRuntime::set_state(hil::LifecycleState state, const std::string& message) {
-  {
-    std::lock_guard<std::mutex> lock(status_mutex_);
-    if (status_.state() == state && status_.message().to_string() == message) return;
-    status_.state(state);
-    status_.message(message.substr(0, 255));
+  if (status_->set_state(state, message)) {
+    log_->debug("state {}{}", state_name(state), message.empty() ? "" : ": " + message);
   }
-  log_->debug("state {}{}", state_name(state), message.empty() ? "" : ": " + message);
-  publish_status();
 }
 
 const Scenario& NodeRuntime::accept_run_config() {

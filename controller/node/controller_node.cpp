@@ -50,13 +50,12 @@ class ControllerNode {
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) recorder = true;
     }
-    const std::size_t command_readers = recorder ? 2 : 1;
+    // The actuator reads the commands; the recorder reads the diagnostics (they carry u and
+    // gamma_d).
     return rt_.wait_until(
         [&] {
-          return command_writer_.matched_count() >= command_readers &&
-                 state_reader_.matched_count() >= 1 &&
-                 (!recorder || (reference_writer_.matched_count() >= 1 &&
-                                diagnostics_writer_.matched_count() >= 1));
+          return command_writer_.matched_count() >= 1 && state_reader_.matched_count() >= 1 &&
+                 (!recorder || diagnostics_writer_.matched_count() >= 1);
         },
         timeout);
   }
@@ -117,6 +116,7 @@ class ControllerNode {
 
     hil::ControllerDiagnostics diag;
     diag.stamp(state_.stamp());
+    diag.gamma_d_rad(m.reference.gamma_d_rad);
     diag.e1_rad(d.e1_rad);
     diag.e2_rad(d.e2_rad);
     diag.e3_radps(d.e3_radps);

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <thread>
 #include <stdexcept>
+#include <thread>
 
 #include "hil/sim/in_process_runner.hpp"
 
@@ -13,11 +13,12 @@ namespace {
 
 const char* topic_name(unsigned topic) {
   switch (topic) {
-    case 0: return common::topics::kPlantState;
-    case 1: return common::topics::kActuatorCommand;
-    case 2: return common::topics::kActuatorOutput;
-    case 3: return common::topics::kReference;
-    default: return common::topics::kDiagnostics;
+    case 0:
+      return common::topics::kPlantState;
+    case 1:
+      return common::topics::kActuatorOutput;
+    default:
+      return common::topics::kDiagnostics;
   }
 }
 
@@ -41,9 +42,12 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
   auto& participant = runtime_.participant();
   const auto qos = common::dds::per_step_qos(kRecorderReaderDepth);
   state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
-      common::topics::kPlantState, qos, [this](const hil::PlantState& s, const common::dds::SampleInfo& info) {
-        if (!finite({s.gamma_rad(), s.theta_rad(), s.q_radps(), s.alpha_rad(), s.d_w_radps(), s.d_n_radps2()})) {
-          runtime_.reject(common::topics::kPlantState, info, "non-finite state at step " + std::to_string(s.stamp().step()));
+      common::topics::kPlantState, qos,
+      [this](const hil::PlantState& s, const common::dds::SampleInfo& info) {
+        if (!finite({s.gamma_rad(), s.theta_rad(), s.q_radps(), s.alpha_rad(), s.d_w_radps(),
+                     s.d_n_radps2()})) {
+          runtime_.reject(common::topics::kPlantState, info,
+                          "non-finite state at step " + std::to_string(s.stamp().step()));
           return;
         }
         std::lock_guard<std::mutex> lock(mutex_);
@@ -52,22 +56,12 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
           complete_steps();
         }
       });
-  command_reader_ = participant.make_reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
-      common::topics::kActuatorCommand, qos, [this](const hil::ActuatorCommand& s, const common::dds::SampleInfo& info) {
-        if (!finite({s.u_rad()})) {
-          runtime_.reject(common::topics::kActuatorCommand, info, "non-finite command at step " + std::to_string(s.stamp().step()));
-          return;
-        }
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (Slot* slot = admit(kCommand, s.stamp(), info)) {
-          slot->command = s;
-          complete_steps();
-        }
-      });
   output_reader_ = participant.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
-      common::topics::kActuatorOutput, qos, [this](const hil::ActuatorOutput& s, const common::dds::SampleInfo& info) {
+      common::topics::kActuatorOutput, qos,
+      [this](const hil::ActuatorOutput& s, const common::dds::SampleInfo& info) {
         if (!finite({s.delta_rad(), s.u_rad()})) {
-          runtime_.reject(common::topics::kActuatorOutput, info, "non-finite output at step " + std::to_string(s.stamp().step()));
+          runtime_.reject(common::topics::kActuatorOutput, info,
+                          "non-finite output at step " + std::to_string(s.stamp().step()));
           return;
         }
         std::lock_guard<std::mutex> lock(mutex_);
@@ -76,36 +70,38 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
           complete_steps();
         }
       });
-  reference_reader_ = participant.make_reader<hil::Reference, hil::ReferencePubSubType>(
-      common::topics::kReference, qos, [this](const hil::Reference& s, const common::dds::SampleInfo& info) {
-        if (!finite({s.gamma_d_rad()})) {
-          runtime_.reject(common::topics::kReference, info, "non-finite reference at step " + std::to_string(s.stamp().step()));
-          return;
-        }
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (Slot* slot = admit(kReference, s.stamp(), info)) {
-          slot->reference = s;
-          complete_steps();
-        }
-      });
-  // Diagnostics may legitimately hold non-finite law internals (guard bit 4): recorded as they are,
-  // as the in-process runner does.
-  diagnostics_reader_ = participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
-      common::topics::kDiagnostics, qos, [this](const hil::ControllerDiagnostics& s, const common::dds::SampleInfo& info) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (Slot* slot = admit(kDiagnostics, s.stamp(), info)) {
-          slot->diagnostics = s;
-          complete_steps();
-        }
-      });
-  status_reader_ = participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-      common::topics::kStatus, common::dds::status_qos(64),
-      [this](const hil::ParticipantStatus& s, const common::dds::SampleInfo&) { on_status(s); });
+  // Diagnostics carry u and gamma_d too (the command and the reference of the step), so the
+  // recorder reads three topics, not five: on two cores every delivery costs the loop CPU time.
+  // They may legitimately hold non-finite law internals (guard bit 4): recorded as they are, as the
+  // in-process runner does; u and gamma_d must be finite.
+  diagnostics_reader_ =
+      participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
+          common::topics::kDiagnostics, qos,
+          [this](const hil::ControllerDiagnostics& s, const common::dds::SampleInfo& info) {
+            if (!finite({s.u_rad(), s.gamma_d_rad()})) {
+              runtime_.reject(
+                  common::topics::kDiagnostics, info,
+                  "non-finite u or gamma_d at step " + std::to_string(s.stamp().step()));
+              return;
+            }
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (Slot* slot = admit(kDiagnostics, s.stamp(), info)) {
+              slot->diagnostics = s;
+              complete_steps();
+            }
+          });
+  status_reader_ =
+      participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+          common::topics::kStatus, common::dds::status_qos(64),
+          [this](const hil::ParticipantStatus& s, const common::dds::SampleInfo&) {
+            on_status(s);
+          });
 }
 
 Recorder::~Recorder() = default;
 
-Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp, const common::dds::SampleInfo& info) {
+Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
+                                const common::dds::SampleInfo& info) {
   const char* name = topic_name(topic);
   if (!series_) return nullptr;  // closed
   if (!runtime_.accept_stamp(stamp, name, info, std::nullopt)) return nullptr;
@@ -120,13 +116,15 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp, const 
   if (!pinned) {
     pinned = info.publication_handle;
   } else if (!(*pinned == info.publication_handle)) {
-    runtime_.reject(name, info, "not the writer of this run's " + std::string(name) + " (step " +
-                                    std::to_string(step) + ")");
+    runtime_.reject(name, info,
+                    "not the writer of this run's " + std::string(name) + " (step " +
+                        std::to_string(step) + ")");
     return nullptr;
   }
   if (step < next || step >= next + kWindow || step >= steps_) {
-    runtime_.reject(name, info, "step " + std::to_string(step) + " outside [" + std::to_string(next) +
-                                    ", " + std::to_string(next + kWindow) + ")");
+    runtime_.reject(name, info,
+                    "step " + std::to_string(step) + " outside [" + std::to_string(next) + ", " +
+                        std::to_string(next + kWindow) + ")");
     return nullptr;
   }
   Slot& slot = slots_[step % kWindow];
@@ -156,12 +154,12 @@ void Recorder::complete_steps() {
     common::StepRecord& r = record_;
     r.step = k;
     r.t_s = sim::step_time_s(k, dt_ns_);
-    r.gamma_d_rad = slot.reference.gamma_d_rad();
+    r.gamma_d_rad = diag.gamma_d_rad();
     r.gamma_rad = x.gamma_rad();
     r.theta_rad = x.theta_rad();
     r.q_radps = x.q_radps();
     r.alpha_rad = x.alpha_rad();
-    r.u_rad = slot.command.u_rad();
+    r.u_rad = diag.u_rad();
     r.delta_rad = slot.output.delta_rad();
     r.e1_rad = diag.e1_rad();
     r.e2_rad = diag.e2_rad();
@@ -241,14 +239,16 @@ int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
     return common::Shutdown::requested() ? common::kExitInterrupted : common::kExitFailure;
   }
   // Only TICK_STEP 0 (from hil/clock/control): the start, for the startup time and the wall time.
-  runtime_.subscribe_ticks([this](const hil::ClockTick& tick) {
-    last_tick_.store(tick.stamp().step());
-    if (tick.stamp().step() == 0) {
-      std::int64_t expected = 0;
-      tick0_ns_.compare_exchange_strong(expected, common::monotonic_ns());
-    }
-  }, /*every_step=*/false);  // the recorder steps on the samples; it needs only the start
-  // READY only once the writers of all five topics are matched: a reliable volatile writer does
+  runtime_.subscribe_ticks(
+      [this](const hil::ClockTick& tick) {
+        last_tick_.store(tick.stamp().step());
+        if (tick.stamp().step() == 0) {
+          std::int64_t expected = 0;
+          tick0_ns_.compare_exchange_strong(expected, common::monotonic_ns());
+        }
+      },
+      /*every_step=*/false);  // the recorder steps on the samples; it needs only the start
+  // READY only once the writers of all three topics are matched: a reliable volatile writer does
   // not deliver to a reader it has not matched yet.
   const auto deadline = std::chrono::steady_clock::now() + match_timeout;
   struct Wait {
@@ -257,14 +257,13 @@ int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
     std::function<void(std::chrono::milliseconds)> wait;
   };
   auto make_wait = [](const char* topic, auto& reader) {
-    return Wait{topic, [&reader] { return reader.matched_count(); },
-                [&reader](std::chrono::milliseconds timeout) { reader.wait_for_matched(1, timeout); }};
+    return Wait{
+        topic, [&reader] { return reader.matched_count(); },
+        [&reader](std::chrono::milliseconds timeout) { reader.wait_for_matched(1, timeout); }};
   };
   const Wait waits[] = {
       make_wait(common::topics::kPlantState, state_reader_),
-      make_wait(common::topics::kActuatorCommand, command_reader_),
       make_wait(common::topics::kActuatorOutput, output_reader_),
-      make_wait(common::topics::kReference, reference_reader_),
       make_wait(common::topics::kDiagnostics, diagnostics_reader_),
   };
   for (const auto& wait : waits) {

@@ -83,7 +83,8 @@ void spawn(Child& child) {
   for (auto& arg : child.argv) argv.push_back(const_cast<char*>(arg.c_str()));  // NOLINT
   argv.push_back(nullptr);
 
-  const int console = ::open(child.console_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  const int console =
+      ::open(child.console_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (console < 0) {
     throw std::runtime_error(child.console_path + ": cannot open: " + std::strerror(errno));
   }
@@ -176,7 +177,8 @@ std::string describe_exit(const Child& child) {
   if (child.pid < 0) return "not started";
   if (child.term_signal != 0) {
     const char* name = sigabbrev_np(child.term_signal);
-    return std::string("killed by SIG") + (name != nullptr ? name : std::to_string(child.term_signal).c_str());
+    return std::string("killed by SIG") +
+           (name != nullptr ? name : std::to_string(child.term_signal).c_str());
   }
   return "exit " + std::to_string(child.exit_status);
 }

@@ -27,7 +27,8 @@ namespace hdds = hil::common::dds;
 using namespace hil::common;
 
 int main(int argc, char** argv) {
-  CLI::App app{"hil-inject: publish bad PlantState samples into a running lockstep run (a test tool)"};
+  CLI::App app{
+      "hil-inject: publish bad PlantState samples into a running lockstep run (a test tool)"};
   CommonOptions options;
   hdds::TransportExtras extras;
   std::vector<std::string> at;
@@ -75,7 +76,8 @@ int main(int argc, char** argv) {
   std::mutex mutex;
   std::size_t done = 0;
   auto tick_reader = participant.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
-      topics::kTick, hdds::per_step_qos(32), [&](const hil::ClockTick& tick, const hdds::SampleInfo&) {
+      topics::kTick, hdds::per_step_qos(32),
+      [&](const hil::ClockTick& tick, const hdds::SampleInfo&) {
         if (tick.kind() != hil::TICK_STEP || tick.stamp().run_id() != config.run_id()) return;
         std::lock_guard<std::mutex> lock(mutex);
         const auto it = plan.find(tick.stamp().step());

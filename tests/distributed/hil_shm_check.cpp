@@ -27,7 +27,8 @@ std::set<std::string> leftovers(const std::set<std::string>& before) {
   const auto used = hil::launcher::shm_files_in_use();
   std::set<std::string> left;
   for (const auto& name : fresh) {
-    if (used.count(name) == 0 && used.count(hil::launcher::owner_segment(name)) == 0) left.insert(name);
+    if (used.count(name) == 0 && used.count(hil::launcher::owner_segment(name)) == 0)
+      left.insert(name);
   }
   return left;
 }
@@ -36,7 +37,8 @@ std::set<std::string> leftovers(const std::set<std::string>& before) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s snapshot FILE | leftovers FILE [--remove] [--wait-s S]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s snapshot FILE | leftovers FILE [--remove] [--wait-s S]\n",
+                 argv[0]);
     return 2;
   }
   const std::string command = argv[1];
@@ -55,8 +57,10 @@ int main(int argc, char** argv) {
   double wait_s = 3.0;
   for (int i = 3; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--remove") remove = true;
-    else if (arg == "--wait-s" && i + 1 < argc) wait_s = std::stod(argv[++i]);
+    if (arg == "--remove")
+      remove = true;
+    else if (arg == "--wait-s" && i + 1 < argc)
+      wait_s = std::stod(argv[++i]);
   }
   std::set<std::string> before;
   {

@@ -76,6 +76,41 @@ class RunRefused : public std::runtime_error {
 // The first difference between two canonical scenario texts, as "key: mine X, run Y" ("" if equal).
 std::string describe_scenario_difference(const std::string& mine, const std::string& run);
 
+// The ParticipantStatus of one process (topic hil/participant/status): published every `period` by
+// its own thread (the heartbeat) and at once on a change of state. `fill` sets the fields that
+// change (run id, last step, counters) just before each publication; `every_10ms` runs on the
+// heartbeat thread between publications (a watchdog), never behind a write that blocks. Nothing is
+// published before start().
+class StatusPublisher {
+ public:
+  StatusPublisher(dds::Participant& participant, const std::string& name,
+                  std::chrono::milliseconds period,
+                  std::function<void(hil::ParticipantStatus&)> fill,
+                  std::function<void()> every_10ms = {});
+  ~StatusPublisher();  // stops the heartbeat thread (no final sample: call publish() for that)
+  void start();        // starts the heartbeat thread
+  StatusPublisher(const StatusPublisher&) = delete;
+  StatusPublisher& operator=(const StatusPublisher&) = delete;
+
+  // Returns false (and publishes nothing) if state and message are unchanged.
+  bool set_state(hil::LifecycleState state, const std::string& message);
+  hil::LifecycleState state() const;
+  void publish();
+  void stop();
+
+ private:
+  void loop();
+
+  const std::chrono::milliseconds period_;
+  const std::function<void(hil::ParticipantStatus&)> fill_;
+  const std::function<void()> every_10ms_;
+  dds::Writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> writer_;
+  mutable std::mutex mutex_;
+  hil::ParticipantStatus status_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 class NodeRuntime {
  public:
   // Creates the participant (named after the node) from the transport options, the status writer
@@ -137,10 +172,8 @@ class NodeRuntime {
   bool ended() const { return ended_.load(); }
 
  private:
-  void heartbeat_loop();
   void check_clock_alive();
   void on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info);
-  void publish_status();
   void end(int exit_code, const std::string& reason);
 
   const std::string name_;
@@ -148,7 +181,6 @@ class NodeRuntime {
   const NodeTiming timing_;
   std::shared_ptr<spdlog::logger> log_;
   std::unique_ptr<dds::Participant> participant_;
-  dds::Writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_writer_;
   dds::Writer<hil::StepAck, hil::StepAckPubSubType> ack_writer_;
   dds::Reader<hil::RunConfig, hil::RunConfigPubSubType> config_reader_;
   dds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
@@ -162,8 +194,7 @@ class NodeRuntime {
   hil::RunConfig run_config_;
   std::atomic<std::uint64_t> run_id_{0};
 
-  std::mutex status_mutex_;
-  hil::ParticipantStatus status_;
+  std::unique_ptr<StatusPublisher> status_;
   std::atomic<std::uint64_t> last_step_{0};
   std::atomic<std::uint64_t> rejected_{0};
   std::atomic<std::int64_t> clock_seen_ns_{0};  // monotonic ns of the clock's last heartbeat
@@ -173,9 +204,6 @@ class NodeRuntime {
   std::atomic<bool> ended_{false};
   int exit_code_ = 0;
   std::string end_reason_;
-
-  std::atomic<bool> stop_heartbeat_{false};
-  std::thread heartbeat_thread_;
 };
 
 // The main() of every lockstep node: parses the node flags, makes the named logger, installs the

@@ -1,7 +1,8 @@
 // The recorder of a distributed run: participant "recorder" in the lockstep barrier. It subscribes
-// the five per-step topics, assembles one StepRecord per step exactly as the in-process runner does
-// (sim/src/in_process_runner.cpp), streams it to timeseries.csv and the metrics, and acknowledges the
-// step only after its row is written. It also follows every participant's status (for the
+// three per-step topics (PlantState, ActuatorOutput, ControllerDiagnostics: the last carries u and
+// gamma_d), assembles one StepRecord per step exactly as the in-process runner does
+// (sim/src/in_process_runner.cpp), streams it to timeseries.csv and the metrics, and acknowledges
+// the step only after its row is written. It also follows every participant's status (for the
 // launcher's "waiting for ..." and error messages).
 #pragma once
 
@@ -17,19 +18,17 @@
 
 #include <fastdds/rtps/common/InstanceHandle.h>
 
-#include "hil/ActuatorCommandPubSubTypes.h"
 #include "hil/ActuatorOutputPubSubTypes.h"
 #include "hil/ControllerDiagnosticsPubSubTypes.h"
 #include "hil/ParticipantStatusPubSubTypes.h"
 #include "hil/PlantStatePubSubTypes.h"
-#include "hil/ReferencePubSubTypes.h"
 #include "hil/common/node.hpp"
 #include "hil/common/run_record.hpp"
 
 namespace hil::launcher {
 
 // Reader depth of the recorder's per-step readers. Lockstep bounds what is in flight per topic: the
-// recorder acknowledges step k only when it holds all five samples of k, and the clock ticks k + 1
+// recorder acknowledges step k only when it holds all three samples of k, and the clock ticks k + 1
 // only after that, so at most two samples per topic are unread at a time (PlantState k + 1 leaves
 // the plant with its ack of k). The listener takes every sample as it arrives. 16 leaves room for
 // stray writers (a monitor, an injector) on the same non-keyed topic without evicting the plant's
@@ -52,13 +51,14 @@ class Recorder {
  public:
   // Creates the readers on the runtime's participant at once (so matching runs while the other
   // processes start) and opens `run_dir`/timeseries.csv.
-  Recorder(common::NodeRuntime& runtime, const common::Scenario& scenario, const std::string& run_dir);
+  Recorder(common::NodeRuntime& runtime, const common::Scenario& scenario,
+           const std::string& run_dir);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
   // The participant's whole life: accept the run configuration, wait (bounded) for the writers of
-  // the five topics, READY, record, until the run ends. Returns the runtime's exit status
+  // the three topics, READY, record, until the run ends. Returns the runtime's exit status
   // (0 finished, 1 failed, 2 refused, 130 interrupted); `error` says why when not 0.
   int run(std::chrono::milliseconds match_timeout, std::string& error);
 
@@ -66,8 +66,10 @@ class Recorder {
   std::uint64_t steps_expected() const { return steps_; }
   std::uint64_t rejected() const { return runtime_.rejected(); }
   bool complete() const { return next_step_.load() >= steps_; }
-  std::int64_t tick0_ns() const { return tick0_ns_.load(); }          // 0 if no tick yet
-  std::int64_t last_step_ns() const { return last_step_ns_.load(); }  // when the last row was written
+  std::int64_t tick0_ns() const { return tick0_ns_.load(); }  // 0 if no tick yet
+  std::int64_t last_step_ns() const {
+    return last_step_ns_.load();
+  }  // when the last row was written
   std::uint64_t last_tick() const { return last_tick_.load(); }
 
   // Flushes the time series (the main thread calls it periodically, so the file grows visibly).
@@ -79,15 +81,13 @@ class Recorder {
   const common::MetricsAccumulator& metrics() const { return metrics_; }
 
  private:
-  enum Topic : unsigned { kState = 0, kCommand, kOutput, kReference, kDiagnostics, kTopicCount };
+  enum Topic : unsigned { kState = 0, kOutput, kDiagnostics, kTopicCount };
   static constexpr std::uint64_t kWindow = 8;
   struct Slot {
     std::uint64_t step = ~0ull;
     unsigned mask = 0;
     hil::PlantState state;
-    hil::ActuatorCommand command;
     hil::ActuatorOutput output;
-    hil::Reference reference;
     hil::ControllerDiagnostics diagnostics;
   };
 
@@ -117,10 +117,9 @@ class Recorder {
   std::map<std::string, PeerStatus> peers_;
 
   common::dds::Reader<hil::PlantState, hil::PlantStatePubSubType> state_reader_;
-  common::dds::Reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_reader_;
   common::dds::Reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_reader_;
-  common::dds::Reader<hil::Reference, hil::ReferencePubSubType> reference_reader_;
-  common::dds::Reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType> diagnostics_reader_;
+  common::dds::Reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>
+      diagnostics_reader_;
   common::dds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
 };
 

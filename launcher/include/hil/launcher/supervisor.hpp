@@ -14,21 +14,21 @@
 namespace hil::launcher {
 
 struct Child {
-  std::string name;            // participant name: clock, plant, actuator, controller
+  std::string name;               // participant name: clock, plant, actuator, controller
   std::vector<std::string> argv;  // argv[0] is the executable's path
-  std::string console_path;    // stdout + stderr of the child (Fast DDS's own messages, crashes)
-  pid_t pid = -1;              // also the process group id
+  std::string console_path;       // stdout + stderr of the child (Fast DDS's own messages, crashes)
+  pid_t pid = -1;                 // also the process group id
   bool running = false;
-  int exit_status = -1;        // exit code, or 128 + signal if killed
-  int term_signal = 0;         // signal that killed it, 0 if it exited
-  long max_rss_kb = 0;         // peak resident set size (wait4 ru_maxrss)
-  std::int64_t start_ns = 0;   // CLOCK_MONOTONIC
+  int exit_status = -1;       // exit code, or 128 + signal if killed
+  int term_signal = 0;        // signal that killed it, 0 if it exited
+  long max_rss_kb = 0;        // peak resident set size (wait4 ru_maxrss)
+  std::int64_t start_ns = 0;  // CLOCK_MONOTONIC
   std::int64_t exit_ns = 0;
   std::int64_t exit_unix_ns = 0;  // CLOCK_REALTIME at the exit (comparable across processes)
 };
 
-// Forks and execs `child.argv` in a new process group (pgid = pid), stdin from /dev/null, stdout and
-// stderr appended to `child.console_path`, with PR_SET_PDEATHSIG = SIGTERM. Throws
+// Forks and execs `child.argv` in a new process group (pgid = pid), stdin from /dev/null, stdout
+// and stderr appended to `child.console_path`, with PR_SET_PDEATHSIG = SIGTERM. Throws
 // std::runtime_error naming the executable if fork or exec fails (exec errors are reported back
 // through a close-on-exec pipe, so a missing executable is an error here, not a silent exit 127).
 void spawn(Child& child);
@@ -49,11 +49,13 @@ std::string tail_lines(const std::string& path, std::size_t count);
 std::string executable_dir();
 
 // --- Fast DDS shared-memory files --------------------------------------------------------------
-// Names (not paths) in /dev/shm that Fast DDS creates: fastrtps_*, sem.fastrtps_*, fast_datasharing_*.
+// Names (not paths) in /dev/shm that Fast DDS creates: fastrtps_*, sem.fastrtps_*,
+// fast_datasharing_*.
 std::set<std::string> dds_shm_files(const std::string& shm_dir = "/dev/shm");
 // Names of files under `shm_dir` that a live process other than `ignore_pid` has open (/proc/*/fd)
 // or mapped (/proc/*/maps).
-std::set<std::string> shm_files_in_use(const std::string& shm_dir = "/dev/shm", pid_t ignore_pid = 0);
+std::set<std::string> shm_files_in_use(const std::string& shm_dir = "/dev/shm",
+                                       pid_t ignore_pid = 0);
 // The segment a helper file belongs to: sem.fastrtps_port7411_mutex and fastrtps_port7411_el ->
 // fastrtps_port7411 (a port's mutex is held open only while the port is opened, so it counts as in
 // use while its segment is). Other names map to themselves.
