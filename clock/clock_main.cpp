@@ -480,6 +480,7 @@ int main(int argc, char** argv) {
     ClockMaster master(options, scenario, log);
     const int status = master.run();
     log->info("exit {}", status);
+    exit_if_teardown_hangs(status);  // ~ClockMaster deletes the participant
     return status;
   } catch (const ScenarioError& e) {
     log->error("{}", e.what());

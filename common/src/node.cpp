@@ -433,6 +433,7 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     if (runtime) runtime->set_state(hil::STATE_ERROR, e.what());
     status = Shutdown::requested() ? kExitInterrupted : kExitFailure;
   }
+  exit_if_teardown_hangs(status);
   runtime.reset();  // deletes the participant and its endpoints: no callback runs after this
   node.reset();
   log->info("exit {}", status);

@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <thread>
 #include <vector>
@@ -117,6 +119,15 @@ bool Shutdown::wait_for(std::chrono::milliseconds timeout) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return requested();
+}
+
+void exit_if_teardown_hangs(int exit_code, std::chrono::milliseconds limit) {
+  std::thread([exit_code, limit] {
+    std::this_thread::sleep_for(limit);
+    std::fprintf(stderr, "teardown took longer than %lld ms: exiting with status %d\n",
+                 static_cast<long long>(limit.count()), exit_code);
+    std::_Exit(exit_code);
+  }).detach();
 }
 
 std::int64_t monotonic_ns() {

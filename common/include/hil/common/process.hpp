@@ -55,6 +55,12 @@ class Shutdown {
   static bool wait_for(std::chrono::milliseconds timeout);
 };
 
+// Bounds a process's teardown: after `limit`, the process exits with `exit_code` even if deleting
+// its DDS entities hangs (seen once in Fast DDS 2.9.1 after a clean run). Call once, just before
+// teardown.
+void exit_if_teardown_hangs(int exit_code,
+                            std::chrono::milliseconds limit = std::chrono::seconds(5));
+
 // CLOCK_MONOTONIC in ns (the wall-clock time base of the testbench's timing statistics).
 std::int64_t monotonic_ns();
 
