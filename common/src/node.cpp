@@ -135,6 +135,10 @@ void StatusPublisher::publish() {
   writer_.write(status_);
 }
 
+void StatusPublisher::wait_delivered(std::chrono::milliseconds timeout) {
+  writer_.wait_for_acknowledgments(timeout);
+}
+
 void StatusPublisher::loop() {
   while (!stop_.load()) {
     // The watchdog first: a write can block (a dead peer's shared-memory port).
@@ -216,6 +220,10 @@ bool NodeRuntime::wait_until(const std::function<bool()>& condition,
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return true;
+}
+
+void NodeRuntime::wait_status_delivered(std::chrono::milliseconds timeout) {
+  status_->wait_delivered(timeout);
 }
 
 void NodeRuntime::set_state(hil::LifecycleState state, const std::string& message) {
@@ -427,6 +435,8 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     status = kExitUsage;
   } catch (const RunRefused& e) {
     log->error("{}", e.what());
+    // The refusal (status ERROR with the reason) must reach the clock before this participant goes.
+    if (runtime) runtime->wait_status_delivered(std::chrono::milliseconds(500));
     status = kExitUsage;
   } catch (const std::exception& e) {
     log->error("{}", e.what());

@@ -97,6 +97,9 @@ class StatusPublisher {
   hil::LifecycleState state() const;
   void publish();
   void stop();
+  // Waits (bounded) until the readers acknowledged what was published: a final ERROR must reach the
+  // clock before this process deletes its participant.
+  void wait_delivered(std::chrono::milliseconds timeout);
 
  private:
   void loop();
@@ -147,6 +150,8 @@ class NodeRuntime {
 
   // Lifecycle state published in the heartbeat (and at once on change).
   void set_state(hil::LifecycleState state, const std::string& message = "");
+  // Waits (bounded) until the status readers acknowledged the last status sample.
+  void wait_status_delivered(std::chrono::milliseconds timeout);
   void set_last_step(std::uint64_t step) { last_step_.store(step); }
   void count_rejected() { rejected_.fetch_add(1); }
   std::uint64_t rejected() const { return rejected_.load(); }
