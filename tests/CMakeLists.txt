@@ -5,3 +5,5 @@ foreach(dir plant actuator controller common sim integration distributed docker)
     add_subdirectory(${dir})
   endif()
 endforeach()
+# Separate hosts (network namespaces): docs/running-distributed.md "Separate machines".
+add_subdirectory(hosts)

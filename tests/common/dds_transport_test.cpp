@@ -1,6 +1,7 @@
 // Transport profiles and the participant factory. Creates participants: run inside `unshare -n`.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -148,6 +149,37 @@ TEST(dds_transport, RejectsBadProfilesAndAddressesWithClearMessages) {
   EXPECT_NE(
       error_of([] { hdds::Participant p(profile("loopback"), 233, "t"); }).find("domain id 233"),
       std::string::npos);
+}
+
+// Fast DDS filters the interface whitelist against this machine's addresses; with nothing left it
+// opens no socket and the participant silently discovers nothing. The profiles refuse that.
+TEST(dds_transport, InterfaceMustBeAnAddressOfThisMachine) {
+  const auto local = hdds::local_ipv4_addresses();
+  EXPECT_NE(std::find(local.begin(), local.end(), "127.0.0.1"), local.end());  // lo is up
+  auto lan = profile("lan");
+  lan.interface_address = "192.0.2.1";  // TEST-NET-1, never assigned here
+  const std::string message = error_of([&] { hdds::participant_qos(lan, "t"); });
+  EXPECT_NE(message.find("'lan': --interface 192.0.2.1 is not an address of this machine"),
+            std::string::npos)
+      << message;
+  EXPECT_NE(message.find("127.0.0.1"), std::string::npos) << message;  // lists the local ones
+  lan.interface_address = "0.0.0.0";                                   // would be every interface
+  EXPECT_NE(error_of([&] { hdds::participant_qos(lan, "t"); }).find("not an address of this"),
+            std::string::npos);
+  lan.interface_address = "127.0.0.1";
+  EXPECT_EQ(error_of([&] { hdds::participant_qos(lan, "t"); }), "");
+  auto server = profile("discovery-server");
+  server.discovery_server = "192.0.2.2:11811";
+  server.interface_address = "192.0.2.1";
+  EXPECT_NE(error_of([&] {
+              hdds::participant_qos(server, "t");
+            }).find("'discovery-server': --interface 192.0.2.1 is not an address"),
+            std::string::npos);
+  lan.interface_address = "192.0.2.1";
+  EXPECT_NE(error_of([&] {
+              hdds::Participant p(lan, hdds::domain_id_for_this_process(), "t");
+            }).find("not an address of this machine"),
+            std::string::npos);
 }
 
 TEST(dds_transport, FactoryCreatesEveryProfile) {

@@ -1,6 +1,8 @@
 #include "hil/common/dds/transport.hpp"
 
 #include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
 
 #include <cstdlib>
 #include <memory>
@@ -31,6 +33,22 @@ bool is_ipv4(const std::string& text) {
 
 bool is_loopback_ipv4(const std::string& text) {
   return text.rfind("127.", 0) == 0;
+}
+
+// The interface address must be one of this machine's: Fast DDS filters its whitelist against the
+// local interfaces, and with nothing left ("All whitelist interfaces were filtered out") the
+// participant opens no socket at all and waits forever, discovering nothing.
+void require_local_address(const TransportOptions& transport, const std::string& address) {
+  const std::vector<std::string> local = local_ipv4_addresses();
+  if (local.empty()) return;  // cannot tell (getifaddrs failed): let Fast DDS decide
+  for (const auto& candidate : local) {
+    if (candidate == address) return;
+  }
+  std::string list;
+  for (const auto& candidate : local) list += (list.empty() ? "" : ", ") + candidate;
+  fail(transport, "--interface " + address +
+                      " is not an address of this machine (its IPv4 addresses: " + list +
+                      "); no socket could be opened on it");
 }
 
 struct HostPort {
@@ -81,6 +99,22 @@ std::shared_ptr<eprosima::fastdds::rtps::UDPv4TransportDescriptor> udp_transport
 }
 
 }  // namespace
+
+std::vector<std::string> local_ipv4_addresses() {
+  std::vector<std::string> addresses;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return addresses;
+  for (const ifaddrs* entry = list; entry != nullptr; entry = entry->ifa_next) {
+    if (entry->ifa_addr == nullptr || entry->ifa_addr->sa_family != AF_INET) continue;
+    char text[INET_ADDRSTRLEN] = {};
+    const auto* address = reinterpret_cast<const sockaddr_in*>(entry->ifa_addr);
+    if (inet_ntop(AF_INET, &address->sin_addr, text, sizeof text) != nullptr) {
+      addresses.emplace_back(text);
+    }
+  }
+  freeifaddrs(list);
+  return addresses;
+}
 
 void add_transport_extra_options(CLI::App& app, TransportExtras& extras) {
   app.add_option("--peer", extras.peers,
@@ -166,6 +200,7 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
     if (!is_ipv4(transport.interface_address)) {
       fail(transport, "--interface '" + transport.interface_address + "' is not an IPv4 address");
     }
+    require_local_address(transport, transport.interface_address);
     qos.transport().user_transports.push_back(udp_transport(transport.interface_address));
     discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::SIMPLE;
     builtin.metatrafficUnicastLocatorList.push_back(udp_locator(transport.interface_address));
@@ -194,6 +229,7 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
   if (!is_ipv4(interface_address)) {
     fail(transport, "--interface '" + interface_address + "' is not an IPv4 address");
   }
+  require_local_address(transport, interface_address);
   qos.transport().user_transports.push_back(udp_transport(interface_address));
   discovery.discoveryProtocol = frtps::DiscoveryProtocol_t::CLIENT;
   builtin.metatrafficUnicastLocatorList.push_back(udp_locator(interface_address));

@@ -26,7 +26,8 @@ inline constexpr std::uint32_t kMaxInitialPeersRange = 32;
 struct TransportOptions {
   std::string profile = kLoopbackProfile;  // loopback | lan | discovery-server
   // lan: IPv4 address of the interface to use (required). discovery-server: the interface the
-  // client uses (default 127.0.0.1; required when the server is not on 127.0.0.0/8).
+  // client uses (default 127.0.0.1; required when the server is not on 127.0.0.0/8). Must be an
+  // address of this machine (local_ipv4_addresses()), else participant_qos throws.
   std::string interface_address;
   // lan: unicast discovery peers, "a.b.c.d" (participant ids 0..kMaxInitialPeersRange-1 of that
   // host) or "a.b.c.d:port" (exactly that metatraffic port). The interface address itself is always
@@ -60,6 +61,10 @@ TransportOptions transport_from(const hil::common::CommonOptions& options,
 // this to create participants; it is public so tests and docs can inspect what a profile sets.
 eprosima::fastdds::dds::DomainParticipantQos participant_qos(const TransportOptions& transport,
                                                              const std::string& participant_name);
+
+// The IPv4 addresses of this machine's interfaces (getifaddrs; empty if that fails). The lan and
+// discovery-server profiles refuse an --interface that is not one of them.
+std::vector<std::string> local_ipv4_addresses();
 
 // One line saying what a profile opens, for the start-up log.
 std::string describe(const TransportOptions& transport);
