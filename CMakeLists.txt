@@ -47,6 +47,7 @@ add_subdirectory(common)
 add_subdirectory(sim)
 # The thin nodes around the cores, and the clock master (they need the plumbing above).
 add_subdirectory(plant/node)
+add_subdirectory(plant/cyclone)  # hil-plant-cyclone on Cyclone DDS (HIL_WITH_CYCLONE, default ON)
 add_subdirectory(actuator/node)
 add_subdirectory(controller/node)
 add_subdirectory(clock)

@@ -5,5 +5,8 @@ foreach(dir plant actuator controller common sim integration distributed docker)
     add_subdirectory(${dir})
   endif()
 endforeach()
+if(TARGET hil-plant-cyclone)  # Cyclone DDS interop (HIL_WITH_CYCLONE): docs/cyclone-plant.md
+  add_subdirectory(cyclone)
+endif()
 # Separate hosts (network namespaces): docs/running-distributed.md "Separate machines".
 add_subdirectory(hosts)

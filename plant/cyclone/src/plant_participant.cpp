@@ -1,0 +1,578 @@
+#include "hil/cyclone/plant_participant.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include <spdlog/fmt/fmt.h>
+
+#include <dds/version.h>
+
+#include "hil/common/scenario.hpp"
+#include "hil/cyclone/support.hpp"
+#include "hil/sim/in_process_runner.hpp"
+#include "hil_c/ActuatorOutput.h"
+#include "hil_c/ClockTick.h"
+#include "hil_c/ParticipantStatus.h"
+#include "hil_c/PlantState.h"
+#include "hil_c/RunConfig.h"
+#include "hil_c/StepAck.h"
+
+namespace hil::cyclone {
+namespace {
+
+// Participant and topic names of the testbench (docs/topics.md), spelled as the Fast DDS nodes do.
+constexpr const char* kName = "plant";
+constexpr const char* kClock = "clock";
+constexpr const char* kRecorder = "recorder";
+constexpr const char* kControl = "hil/clock/control";
+constexpr const char* kAck = "hil/clock/ack";
+constexpr const char* kRunConfig = "hil/run/config";
+constexpr const char* kStatus = "hil/participant/status";
+constexpr const char* kPlantState = "hil/plant/state";
+constexpr const char* kActuatorOutput = "hil/actuator/output";
+constexpr double kMaxDeflectionRad = 3.14159265358979323846 / 2.0;
+
+// Refused configuration: exit status 2 (the status says ERROR with the reason).
+class RunRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+const char* state_name(hil_LifecycleState state) {
+  switch (state) {
+    case hil_STATE_STARTING:
+      return "STARTING";
+    case hil_STATE_READY:
+      return "READY";
+    case hil_STATE_RUNNING:
+      return "RUNNING";
+    case hil_STATE_PAUSED:
+      return "PAUSED";
+    case hil_STATE_FINISHED:
+      return "FINISHED";
+    case hil_STATE_ERROR:
+      return "ERROR";
+  }
+  return "?";
+}
+
+std::vector<std::pair<std::string, std::string>> keyed_lines(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream in(text);
+  std::string line, table;
+  std::map<std::string, int> list_index;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line.rfind("[[", 0) == 0) {
+      const std::string name = line.substr(2, line.size() - 4);
+      table = name + "[" + std::to_string(list_index[name]++) + "]";
+    } else if (line[0] == '[') {
+      table = line.substr(1, line.size() - 2);
+    } else if (const auto eq = line.find(" = "); eq != std::string::npos) {
+      out.emplace_back((table.empty() ? "" : table + ".") + line.substr(0, eq),
+                       line.substr(eq + 3));
+    }
+  }
+  return out;
+}
+
+class Plant {
+ public:
+  Plant(const PlantOptions& options, std::shared_ptr<spdlog::logger> log)
+      : options_(options), log_(std::move(log)), host_(host_name()) {}
+
+  ~Plant() {
+    // Entities first (their callbacks are none: everything is polled), then the domain.
+    domain_.reset();
+  }
+
+  int run() {
+    int status = kExitFailure;
+    try {
+      start();
+      const common::Scenario& scenario = accept_run_config();
+      make_plant_endpoints(scenario);
+      if (!wait_for_peers()) {
+        if (ended_) {
+          status = exit_code_;
+        } else {
+          throw std::runtime_error("peers did not match within " +
+                                   std::to_string(options_.match_timeout.count() / 1000) +
+                                   " s (controller on " + std::string(kPlantState) +
+                                   ", actuator on " + std::string(kActuatorOutput) + ")");
+        }
+      } else {
+        set_state(hil_STATE_READY);
+        log_->info("ready");
+        status = wait_for_end();
+      }
+    } catch (const common::ScenarioError& e) {
+      log_->error("{}", e.what());
+      if (status_writer_ > 0) set_state(hil_STATE_ERROR, e.what());
+      status = kExitUsage;
+    } catch (const RunRefused& e) {
+      log_->error("{}", e.what());
+      status = kExitUsage;
+    } catch (const std::exception& e) {
+      log_->error("{}", e.what());
+      if (status_writer_ > 0) set_state(hil_STATE_ERROR, e.what());
+      status = shutdown_requested() ? kExitInterrupted : kExitFailure;
+    }
+    if (status_writer_ > 0) {
+      publish_status();  // the final state
+      // The final state (FINISHED, or ERROR with its reason) must reach the clock before the
+      // participant goes.
+      dds_wait_for_acks(status_writer_, DDS_MSECS(500));
+    }
+    return status;
+  }
+
+ private:
+  // --- the runtime: participant, status heartbeat, run configuration, control ticks -----------
+
+  void start() {
+    log_->info("{}: domain {}, Cyclone DDS {} UDPv4 on {} only, no multicast, peers {}", kName,
+               options_.domain_id, DDS_VERSION, options_.network.interface_address, peers_text());
+    domain_ = std::make_unique<Domain>(options_.domain_id, options_.network, kName);
+    log_->debug("Cyclone configuration: {}", domain_->config());
+    ack_writer_ = domain_->writer(hil_StepAck_desc, kAck, per_step_qos(32));
+    config_reader_ = domain_->reader(hil_RunConfig_desc, kRunConfig, durable_qos());
+    status_reader_ = domain_->reader(hil_ParticipantStatus_desc, kStatus, status_qos());
+    control_reader_ = domain_->reader(hil_ClockTick_desc, kControl, per_step_qos(32));
+    status_writer_ = domain_->writer(hil_ParticipantStatus_desc, kStatus, status_qos());
+    waitset_ = checked(dds_create_waitset(domain_->participant()), "waitset");
+    config_condition_ = attach(config_reader_);
+    attach(status_reader_);
+    attach(control_reader_);
+    set_state(hil_STATE_STARTING);  // the first status sample; the heartbeat follows
+  }
+
+  std::string peers_text() const {
+    std::string out = options_.network.interface_address;
+    for (const auto& p : options_.network.peers) out += " " + p;
+    return out;
+  }
+
+  dds_entity_t attach(dds_entity_t reader) {
+    const dds_entity_t condition =
+        checked(dds_create_readcondition(reader, DDS_ANY_STATE), "read condition");
+    checked(dds_waitset_attach(waitset_, condition, reader), "waitset attach");
+    return condition;
+  }
+
+  // One turn of the event loop: waits (at most until the next heartbeat, at most 10 ms) for a
+  // sample, then handles the status, control and actuator-output samples, the heartbeat and the
+  // clock watchdog.
+  void pump() {
+    const std::int64_t now = monotonic_ns();
+    std::int64_t wait_ns = std::min<std::int64_t>(next_heartbeat_ns_ - now, 10000000);
+    if (wait_ns < 0) wait_ns = 0;
+    dds_waitset_wait(waitset_, nullptr, 0, wait_ns);
+    take_each<hil_ParticipantStatus>(
+        status_reader_, [this](const hil_ParticipantStatus& s, const dds_sample_info_t&) {
+          if (std::strcmp(s.participant, kClock) == 0) clock_seen_ns_ = monotonic_ns();
+        });
+    take_each<hil_ClockTick>(
+        control_reader_,
+        [this](const hil_ClockTick& tick, const dds_sample_info_t& info) { on_tick(tick, info); });
+    if (output_reader_ > 0) {
+      take_each<hil_ActuatorOutput>(
+          output_reader_, [this](const hil_ActuatorOutput& output, const dds_sample_info_t& info) {
+            on_output(output, info);
+          });
+    }
+    check_clock_alive();
+    if (monotonic_ns() >= next_heartbeat_ns_) publish_status();
+  }
+
+  void publish_status() {
+    hil_ParticipantStatus s;
+    std::memset(&s, 0,
+                sizeof s);  // every field this plant does not fill is zero (timing, overruns)
+    s.run_id = run_id_;
+    copy_bounded(s.participant, kName);
+    copy_bounded(s.host, host_);
+    s.pid = static_cast<std::int32_t>(getpid());
+    s.state = state_;
+    s.mode = hil_MODE_LOCKSTEP;
+    s.heartbeat = ++heartbeat_;
+    s.last_step = last_step_;
+    s.rejected_samples = rejected_;
+    s.wall_time_ns = monotonic_ns();
+    copy_bounded(s.message, message_);
+    const dds_return_t rc = dds_write(status_writer_, &s);
+    if (rc < 0) log_->warn("status write failed: {}", dds_strretcode(rc));
+    next_heartbeat_ns_ = monotonic_ns() + std::chrono::nanoseconds(options_.heartbeat).count();
+  }
+
+  void set_state(hil_LifecycleState state, const std::string& message = "") {
+    const std::string bounded = message.substr(0, 255);
+    if (state == state_ && bounded == message_ && heartbeat_ > 0) return;
+    state_ = state;
+    message_ = bounded;
+    log_->debug("state {}{}", state_name(state), message.empty() ? "" : ": " + message);
+    if (status_writer_ > 0) publish_status();
+  }
+
+  void end(int exit_code, const std::string& reason) {
+    if (ended_) return;
+    ended_ = true;
+    exit_code_ = exit_code;
+    if (exit_code == kExitOk) {
+      set_state(hil_STATE_FINISHED);
+    } else {
+      set_state(hil_STATE_ERROR, reason);
+      if (!reason.empty()) log_->error("{}", reason);
+    }
+  }
+
+  void fail(const std::string& message) { end(kExitFailure, message); }
+
+  void check_clock_alive() {
+    const bool in_run =
+        state_ == hil_STATE_READY || state_ == hil_STATE_RUNNING || state_ == hil_STATE_PAUSED;
+    if (!in_run || clock_seen_ns_ == 0 || ended_) return;
+    const std::int64_t age_ns = monotonic_ns() - clock_seen_ns_;
+    if (age_ns > std::chrono::nanoseconds(options_.peer_lost).count()) {
+      fail("lost the clock: no heartbeat for " + std::to_string(age_ns / 1000000) + " ms");
+    }
+  }
+
+  // Pumps until `condition` holds (true), or the timeout passes, the run ends or a signal comes.
+  bool wait_until(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
+    const std::int64_t deadline = monotonic_ns() + std::chrono::nanoseconds(timeout).count();
+    while (!condition()) {
+      if (ended_ || shutdown_requested() || monotonic_ns() >= deadline) return false;
+      pump();
+    }
+    return true;
+  }
+
+  int wait_for_end() {
+    while (!ended_) {
+      pump();
+      if (!ended_ && shutdown_requested()) {
+        end(kExitInterrupted, "interrupted by signal " + std::to_string(shutdown_signal()));
+      }
+    }
+    return exit_code_;
+  }
+
+  // The fields of a RunConfig sample this plant uses, copied out of the loan.
+  struct RunConfigCopy {
+    std::uint64_t run_id = 0;
+    std::string scenario_name, scenario_digest, scenario_toml;
+    std::int64_t dt_ns = 0;
+    std::uint64_t steps = 0;
+    hil_ClockMode mode = hil_CLOCK_MODE_LOCKSTEP;
+    std::vector<std::string> required, acknowledging;
+  };
+
+  static std::vector<std::string> names(const dds_sequence_string32& seq) {
+    std::vector<std::string> out;
+    for (std::uint32_t i = 0; i < seq._length; ++i) out.emplace_back(seq._buffer[i]);
+    return out;
+  }
+
+  const common::Scenario& accept_run_config() {
+    const std::int64_t deadline =
+        monotonic_ns() + static_cast<std::int64_t>(options_.config_timeout_s * 1e9);
+    std::int64_t next_notice = monotonic_ns() + 2000000000LL;
+    std::optional<RunConfigCopy> config;
+    while (!config) {
+      if (shutdown_requested())
+        throw std::runtime_error("interrupted while waiting for the run configuration");
+      const std::int64_t now = monotonic_ns();
+      if (now >= deadline) {
+        throw std::runtime_error("no run configuration on " + std::string(kRunConfig) + " within " +
+                                 fmt::format("{:g}", options_.config_timeout_s) +
+                                 " s (is hil-clock running on domain " +
+                                 std::to_string(options_.domain_id) + "?)");
+      }
+      if (now >= next_notice) {
+        log_->info("waiting for the run configuration from the clock on domain {}",
+                   options_.domain_id);
+        next_notice = now + 2000000000LL;
+      }
+      pump();
+      take_each<hil_RunConfig>(
+          config_reader_, [&](const hil_RunConfig& c, const dds_sample_info_t&) {
+            RunConfigCopy copy;
+            copy.run_id = c.run_id;
+            copy.scenario_name = c.scenario_name;
+            copy.scenario_digest = c.scenario_digest;
+            copy.scenario_toml = c.scenario_toml != nullptr ? c.scenario_toml : "";
+            copy.dt_ns = c.dt_ns;
+            copy.steps = c.steps;
+            copy.mode = c.mode;
+            copy.required = names(c.required);
+            copy.acknowledging = names(c.acknowledging);
+            config = std::move(copy);
+          });
+    }
+    // The configuration is taken once: later samples (another run) are not this process's.
+    dds_waitset_detach(waitset_, config_condition_);
+
+    common::Scenario run_scenario;
+    try {
+      run_scenario = common::parse_scenario(config->scenario_toml,
+                                            "run configuration " + std::to_string(config->run_id));
+    } catch (const common::ScenarioError& e) {
+      refuse(std::string("the run configuration's scenario is invalid: ") + e.what());
+    }
+    if (common::scenario_digest(run_scenario) != config->scenario_digest) {
+      refuse("the run configuration's digest does not match its scenario text");
+    }
+    if (config->dt_ns != run_scenario.dt_ns() || config->steps != run_scenario.steps()) {
+      refuse("the run configuration's dt_ns " + std::to_string(config->dt_ns) + " / steps " +
+             std::to_string(config->steps) + " do not match its scenario's");
+    }
+    if (!options_.scenario.empty()) {
+      const common::Scenario mine = common::load_scenario(options_.scenario);  // exit 2 if bad
+      if (common::scenario_digest(mine) != config->scenario_digest) {
+        refuse("refusing run " + std::to_string(config->run_id) + ": its scenario differs from " +
+               options_.scenario + ": " +
+               describe_scenario_difference(common::to_toml(mine), config->scenario_toml));
+      }
+    }
+    scenario_ = std::move(run_scenario);
+    run_id_ = config->run_id;
+    dt_ns_ = config->dt_ns;
+    steps_ = config->steps;
+    for (const auto& who : config->acknowledging) {
+      if (who == kName) acknowledging_ = true;
+    }
+    state_readers_ = 1;  // the controller, and the recorder if it is in the barrier
+    for (const auto& who : config->required) {
+      if (who == kRecorder) ++state_readers_;
+    }
+    log_->info("run {}: scenario {} ({}), {} steps of {} ns", run_id_, config->scenario_name,
+               config->scenario_digest, steps_, dt_ns_);
+    if (config->mode != hil_CLOCK_MODE_LOCKSTEP) {
+      log_->warn("run {}: clock mode {} (this plant steps on actuator outputs either way)", run_id_,
+                 static_cast<int>(config->mode));
+    }
+    return scenario_;
+  }
+
+  [[noreturn]] void refuse(const std::string& message) {
+    set_state(hil_STATE_ERROR, message);
+    // The refusal must reach the clock before this participant goes (bounded).
+    dds_wait_for_acks(status_writer_, DDS_MSECS(500));
+    throw RunRefused(message);
+  }
+
+  void on_tick(const hil_ClockTick& tick, const dds_sample_info_t& info) {
+    if (tick.stamp.run_id != run_id_) {
+      if (run_id_ != 0) {
+        reject(
+            kControl, info,
+            "run " + std::to_string(tick.stamp.run_id) + ", expected " + std::to_string(run_id_));
+      }
+      return;
+    }
+    switch (tick.kind) {
+      case hil_TICK_STEP:
+        if (tick.stamp.step == 0) {
+          set_state(hil_STATE_RUNNING);
+          if (state_writer_ > 0 && !published_initial_) {
+            published_initial_ = true;
+            publish_state(0);
+          }
+        }
+        break;
+      case hil_TICK_PAUSE:
+        set_state(hil_STATE_PAUSED);
+        break;
+      case hil_TICK_RESUME:
+        set_state(hil_STATE_RUNNING);
+        break;
+      case hil_TICK_STOP:
+        if (tick.abort) {
+          end(kExitFailure, "the clock aborted the run");
+        } else {
+          end(kExitOk, "");
+        }
+        break;
+    }
+  }
+
+  void reject(const char* topic, const dds_sample_info_t& info, const std::string& why) {
+    ++rejected_;
+    const dds_entity_t reader =
+        std::strcmp(topic, kActuatorOutput) == 0 ? output_reader_ : control_reader_;
+    log_->warn("rejected {} sample from writer {}: {}", topic,
+               writer_guid(reader, info.publication_handle), why);
+  }
+
+  bool accept_stamp(const hil_StepStamp& stamp, const char* topic, const dds_sample_info_t& info,
+                    std::optional<std::uint64_t> expected_step) {
+    if (stamp.run_id != run_id_) {
+      reject(topic, info,
+             "run " + std::to_string(stamp.run_id) + ", expected " + std::to_string(run_id_));
+      return false;
+    }
+    if (expected_step && stamp.step != *expected_step) {
+      reject(topic, info,
+             "step " + std::to_string(stamp.step) + ", expected " + std::to_string(*expected_step));
+      return false;
+    }
+    if (stamp.t_ns != static_cast<std::int64_t>(stamp.step) * dt_ns_) {
+      reject(topic, info, "t_ns " + std::to_string(stamp.t_ns) + " is not step x dt");
+      return false;
+    }
+    return true;
+  }
+
+  // --- the plant: the same core, disturbances and schedule as hil-plant ------------------------
+
+  void make_plant_endpoints(const common::Scenario& scenario) {
+    plant_.emplace(common::make_plant(scenario));
+    d_w_.emplace(scenario.d_w);
+    d_n_.emplace(scenario.d_n);
+    dt_s_ = static_cast<double>(dt_ns_) * 1e-9;
+    state_writer_ = domain_->writer(hil_PlantState_desc, kPlantState, per_step_qos());
+    output_reader_ = domain_->reader(hil_ActuatorOutput_desc, kActuatorOutput, per_step_qos());
+    attach(output_reader_);
+  }
+
+  bool wait_for_peers() {
+    return wait_until(
+        [this] {
+          return matched_readers(state_writer_) >= state_readers_ &&
+                 matched_writers(output_reader_) >= 1;
+        },
+        options_.match_timeout);
+  }
+
+  void publish_state(std::uint64_t step) {
+    const plant::State& x = plant_->state();
+    const double t_s = sim::step_time_s(step, dt_ns_);
+    hil_PlantState s;
+    std::memset(&s, 0, sizeof s);
+    s.stamp.run_id = run_id_;
+    s.stamp.step = step;
+    s.stamp.t_ns = static_cast<std::int64_t>(step) * dt_ns_;
+    s.gamma_rad = x.gamma_rad;
+    s.theta_rad = x.theta_rad;
+    s.q_radps = x.q_radps;
+    s.alpha_rad = x.theta_rad - x.gamma_rad;
+    s.d_w_radps = d_w_->value(t_s);
+    s.d_n_radps2 = d_n_->value(t_s);
+    const dds_return_t rc = dds_write(state_writer_, &s);
+    if (rc < 0)
+      fail("PlantState " + std::to_string(step) + ": write failed: " + dds_strretcode(rc));
+  }
+
+  void on_output(const hil_ActuatorOutput& output, const dds_sample_info_t& info) {
+    if (ended_) return;
+    if (!accept_stamp(output.stamp, kActuatorOutput, info, next_step_)) return;
+    if (!std::isfinite(output.delta_rad) || std::fabs(output.delta_rad) > kMaxDeflectionRad) {
+      reject(kActuatorOutput, info,
+             "delta_rad " + std::to_string(output.delta_rad) + " is not finite or beyond 90 deg");
+      return;
+    }
+    const std::int64_t start = monotonic_ns();
+    const std::uint64_t k = next_step_++;
+    plant_->step(sim::step_time_s(k, dt_ns_), dt_s_, output.delta_rad);
+    if (k + 1 < steps_) {
+      if (sim::plant_state_runaway(plant_->state())) {
+        fail("diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k + 1));
+        return;
+      }
+      publish_state(k + 1);  // data in flight: nobody uses it before tick k+1
+    }
+    ack(k, monotonic_ns() - start);
+  }
+
+  void ack(std::uint64_t step, std::int64_t compute_ns) {
+    last_step_ = step;
+    if (!acknowledging_) return;
+    hil_StepAck a;
+    std::memset(&a, 0, sizeof a);
+    a.stamp.run_id = run_id_;
+    a.stamp.step = step;
+    a.stamp.t_ns = static_cast<std::int64_t>(step) * dt_ns_;
+    copy_bounded(a.participant, kName);
+    a.compute_ns = compute_ns;
+    a.ok = true;
+    const dds_return_t rc = dds_write(ack_writer_, &a);
+    if (rc < 0) fail("StepAck " + std::to_string(step) + ": write failed: " + dds_strretcode(rc));
+  }
+
+  const PlantOptions options_;
+  std::shared_ptr<spdlog::logger> log_;
+  const std::string host_;
+  std::unique_ptr<Domain> domain_;
+  dds_entity_t waitset_ = 0;
+  dds_entity_t ack_writer_ = 0, status_writer_ = 0, state_writer_ = 0;
+  dds_entity_t config_reader_ = 0, status_reader_ = 0, control_reader_ = 0, output_reader_ = 0;
+  dds_entity_t config_condition_ = 0;
+
+  // Status.
+  hil_LifecycleState state_ = hil_STATE_STARTING;
+  std::string message_;
+  std::uint64_t heartbeat_ = 0;
+  std::uint64_t last_step_ = 0;
+  std::uint64_t rejected_ = 0;
+  std::int64_t next_heartbeat_ns_ = 0;
+  std::int64_t clock_seen_ns_ = 0;
+
+  // Run.
+  common::Scenario scenario_;
+  std::uint64_t run_id_ = 0;
+  std::int64_t dt_ns_ = 0;
+  double dt_s_ = 0;
+  std::uint64_t steps_ = 0;
+  bool acknowledging_ = false;
+  std::uint32_t state_readers_ = 1;
+  bool ended_ = false;
+  int exit_code_ = kExitOk;
+
+  // Plant.
+  std::optional<plant::LongitudinalPlant> plant_;
+  std::optional<plant::Disturbance> d_w_, d_n_;
+  std::uint64_t next_step_ = 0;
+  bool published_initial_ = false;
+};
+
+}  // namespace
+
+std::string describe_scenario_difference(const std::string& mine, const std::string& run) {
+  if (mine == run) return "";
+  const auto a = keyed_lines(mine);
+  const auto b = keyed_lines(run);
+  std::map<std::string, std::string> theirs(b.begin(), b.end());
+  for (const auto& [key, value] : a) {
+    const auto it = theirs.find(key);
+    if (it == theirs.end()) return key + ": mine " + value + ", absent from the run's";
+    if (it->second != value) return key + ": mine " + value + ", run " + it->second;
+  }
+  std::map<std::string, std::string> ours(a.begin(), a.end());
+  for (const auto& [key, value] : b) {
+    if (ours.count(key) == 0u) return key + ": absent from mine, run " + value;
+  }
+  return "the scenario texts differ";
+}
+
+int run_plant(const PlantOptions& options, std::shared_ptr<spdlog::logger> log) {
+  int status = kExitFailure;
+  {
+    Plant plant(options, std::move(log));
+    status = plant.run();
+    exit_if_teardown_hangs(status);  // bounds the deletion of the DDS entities below
+  }
+  return status;
+}
+
+}  // namespace hil::cyclone

@@ -1,0 +1,62 @@
+#include "hil/cyclone/qos.hpp"
+
+#include <stdexcept>
+
+namespace hil::cyclone {
+namespace {
+
+dds_duration_t lease(std::chrono::milliseconds value) {
+  return value.count() <= 0 ? DDS_INFINITY : DDS_MSECS(value.count());
+}
+
+Qos common_qos(const QosPreset& preset, std::int32_t depth) {
+  if (depth < 1) throw std::invalid_argument("QoS preset: history depth must be >= 1");
+  Qos qos(dds_create_qos());
+  // max_blocking_time: the Fast DDS writers' 100 ms (ignored on a reader).
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_durability(
+      qos.get(), preset.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, depth);
+  // Requested (reader) lease equal to the offered (writer) one: the tightest that still matches.
+  dds_qset_liveliness(qos.get(), DDS_LIVELINESS_AUTOMATIC, lease(preset.liveliness_lease));
+  // Plain CDR only: Fast DDS 2.9 neither writes nor announces XCDR2.
+  const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
+  dds_qset_data_representation(qos.get(), 1, xcdr1);
+  return qos;
+}
+
+}  // namespace
+
+QosPreset per_step_qos(std::int32_t depth) {
+  QosPreset preset;
+  preset.writer_depth = depth;
+  preset.reader_depth = depth;
+  preset.liveliness_lease = kLivelinessLease;
+  return preset;
+}
+
+QosPreset durable_qos() {
+  QosPreset preset;
+  preset.writer_depth = 1;
+  preset.reader_depth = 1;
+  preset.transient_local = true;
+  return preset;
+}
+
+QosPreset status_qos(std::int32_t reader_depth) {
+  QosPreset preset;
+  preset.writer_depth = 1;
+  preset.reader_depth = reader_depth;
+  preset.liveliness_lease = kLivelinessLease;
+  return preset;
+}
+
+Qos writer_qos(const QosPreset& preset) {
+  return common_qos(preset, preset.writer_depth);
+}
+
+Qos reader_qos(const QosPreset& preset) {
+  return common_qos(preset, preset.reader_depth);
+}
+
+}  // namespace hil::cyclone
