@@ -3,10 +3,18 @@
 // publishes tick k only after every required participant acknowledged step k-1; ends the run with
 // TICK_STOP. A participant whose heartbeat stops, that reports ERROR, or that does not finish a
 // step in time ends the run with an error naming it. SIGUSR1 pauses, SIGUSR2 resumes.
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <time.h>
 #include <unistd.h>
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <csignal>
+#include <cstring>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <random>
@@ -28,8 +36,15 @@ extern "C" void on_pause_signal(int signal_number) {
   g_pause_request.store(signal_number == SIGUSR1 ? 1 : -1);
 }
 
+enum class OverrunPolicy { kSoft, kHard };
+
 struct ClockOptions {
   NodeOptions node;
+  std::string mode = "lockstep";              // lockstep | realtime
+  std::vector<std::string> overrun_policies;  // NAME=soft|hard (real-time mode)
+  std::vector<std::string> free_running;      // rigs outside the barrier (real-time mode)
+  int rt_priority = 0;                        // SCHED_FIFO priority of the ticker, 0 = normal
+  int spin_us = 0;  // sleep until this long before a deadline, then spin (0 = sleep only)
   double rtf = 0.0;
   double wait_timeout_s = 15.0;
   double step_timeout_s = 2.0;
@@ -69,17 +84,27 @@ class ClockMaster {
     run_id_ = (static_cast<std::uint64_t>(entropy()) << 32 | entropy()) ^
               static_cast<std::uint64_t>(monotonic_ns());
     if (run_id_ == 0) run_id_ = 1;
+    realtime_ = options.mode == "realtime";
     for (std::size_t i = 0; i < options.required.size(); ++i) index_[options.required[i]] = i;
+    for (const auto& text : options.overrun_policies) {
+      const auto eq = text.find('=');
+      policy_[text.substr(0, eq)] =
+          text.substr(eq + 1) == "hard" ? OverrunPolicy::kHard : OverrunPolicy::kSoft;
+    }
     // Acks come from the ends of the step's causal chain (docs/lockstep.md): the plant (its ack of
     // k follows u_k and delta_k) and the recorder; without a plant in the barrier, from everyone.
     for (const auto& name : options.required) {
       if (name == names::kPlant || name == names::kRecorder) acknowledging_.push_back(name);
     }
-    if (std::find(acknowledging_.begin(), acknowledging_.end(), names::kPlant) ==
-        acknowledging_.end()) {
+    if (realtime_ || std::find(acknowledging_.begin(), acknowledging_.end(), names::kPlant) ==
+                         acknowledging_.end()) {
+      // Real time: everyone in the barrier acknowledges, so the clock can tell who overran.
       acknowledging_ = options.required;
     }
     peers_.resize(options.required.size());
+    last_acked_.assign(options.required.size(), -1);
+    overruns_.assign(options.required.size(), 0);
+    chain_ = causal_chain();
 
     config_writer_ = p.make_writer<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
                                                                              hdds::durable_qos());
@@ -98,6 +123,7 @@ class ClockMaster {
                                                 [this](hil::ParticipantStatus& status) {
                                                   status.run_id(run_id_);
                                                   status.last_step(last_step_.load());
+                                                  if (realtime_) fill_timing(status);
                                                 });
     status_->start();
   }
@@ -116,6 +142,20 @@ class ClockMaster {
                                 : ", as fast as possible");
     set_state(hil::STATE_RUNNING, "");
     start_ns_ = monotonic_ns();
+    if (realtime_) {
+      log_->info("real-time mode: tick k at t0 + k x {} ns; overrun policy: {}; free-running: {}",
+                 dt_ns_, describe_policies(),
+                 options_.free_running.empty() ? "none" : join(options_.free_running));
+      ticker_ = std::thread([this] { run_ticker(); });
+      {
+        std::lock_guard<std::mutex> lock(step_mutex_);
+        step_started_ns_ = monotonic_ns();
+      }
+      const int status = supervise();
+      stop_ticker_.store(true);
+      if (ticker_.joinable()) ticker_.join();
+      return status;
+    }
     {
       std::lock_guard<std::mutex> lock(step_mutex_);
       step_started_ns_ = monotonic_ns();
@@ -133,7 +173,8 @@ class ClockMaster {
     config.scenario_toml(to_toml(scenario_));
     config.dt_ns(dt_ns_);
     config.steps(steps_);
-    config.mode(hil::CLOCK_MODE_LOCKSTEP);
+    config.mode(realtime_ ? hil::CLOCK_MODE_REALTIME : hil::CLOCK_MODE_LOCKSTEP);
+    for (const auto& name : options_.free_running) config.free_running().push_back(name);
     config.real_time_factor(options_.rtf);
     for (const auto& name : options_.required) config.required().push_back(name);
     for (const auto& name : acknowledging_) config.acknowledging().push_back(name);
@@ -175,6 +216,10 @@ class ClockMaster {
     const auto it = index_.find(a.participant().to_string());
     if (it == index_.end()) return;
     std::lock_guard<std::mutex> lock(step_mutex_);
+    if (realtime_) {
+      on_realtime_ack_locked(it->second, a, info);
+      return;
+    }
     if (finished_ || a.stamp().step() != current_step_) {
       if (a.stamp().step() != current_step_) {
         log_->warn("rejected {} sample from {} (writer {}): step {}, expected {}", topics::kAck,
@@ -203,6 +248,170 @@ class ClockMaster {
                         current_step_ + 1);  // as fast as possible: from this thread
   }
 
+  // Real time: acks of several steps may be outstanding (the chain slips behind the ticks after an
+  // overrun and catches up); each participant's acks come in step order.
+  void on_realtime_ack_locked(std::size_t who, const hil::StepAck& a,
+                              const hdds::SampleInfo& info) {
+    const auto step = static_cast<std::int64_t>(a.stamp().step());
+    if (finished_) return;
+    if (step <= last_acked_[who] || step >= static_cast<std::int64_t>(steps_)) {
+      log_->warn("rejected {} sample from {} (writer {}): step {} after step {}", topics::kAck,
+                 a.participant().to_string(), hdds::writer_guid(info), step, last_acked_[who]);
+      return;
+    }
+    if (!a.ok()) {
+      abort_reason_ =
+          a.participant().to_string() + " could not compute step " + std::to_string(step);
+      return;
+    }
+    last_acked_[who] = step;
+    const std::int64_t done = completed_step_locked();
+    if (done > completed_) {
+      completed_ = done;
+      step_started_ns_ = monotonic_ns();  // the watchdog: progress was made
+    }
+    if (completed_ + 1 >= static_cast<std::int64_t>(steps_)) finished_ = true;
+  }
+
+  // The last step every acknowledging participant finished (-1: none).
+  std::int64_t completed_step_locked() const {
+    std::int64_t done = std::numeric_limits<std::int64_t>::max();
+    for (const auto& name : acknowledging_) done = std::min(done, last_acked_[index_.at(name)]);
+    return done;
+  }
+
+  // The order in which the participants in the barrier do their part of a step, from the tick
+  // (docs/realtime.md): controller, actuator, plant; with a free-running actuator the plant
+  // publishes state k on tick k before the controller computes u_k. The recorder comes last.
+  std::vector<std::size_t> causal_chain() const {
+    const bool rig_actuator = std::find(options_.free_running.begin(), options_.free_running.end(),
+                                        names::kActuator) != options_.free_running.end();
+    const std::vector<std::string> order =
+        rig_actuator ? std::vector<std::string>{names::kPlant, names::kController, names::kRecorder}
+                     : std::vector<std::string>{names::kController, names::kActuator, names::kPlant,
+                                                names::kRecorder};
+    std::vector<std::size_t> chain;
+    for (const auto& name : order) {
+      if (index_.count(name) != 0u) chain.push_back(index_.at(name));
+    }
+    return chain;
+  }
+
+  // Who holds the earliest unfinished part of the steps: the participant charged with an overrun.
+  std::size_t blocking_participant_locked() const {
+    std::size_t best = chain_.front();
+    for (const std::size_t who : chain_) {
+      if (last_acked_[who] < last_acked_[best]) best = who;
+    }
+    return best;
+  }
+
+  // Tick `step` is due: step - 1 must be finished, else the participant holding it overran.
+  // With step_mutex_ held. Returns false if a hard overrun aborts the run.
+  bool check_overrun_locked(std::uint64_t step) {
+    if (step == 0 || completed_ >= static_cast<std::int64_t>(step) - 1) return true;
+    const std::size_t who = blocking_participant_locked();
+    const std::string& name = options_.required[who];
+    {
+      std::lock_guard<std::mutex> lock(timing_mutex_);
+      ++overruns_[who];
+      ++total_overruns_;
+    }
+    const auto policy = policy_.count(name) != 0u ? policy_.at(name) : OverrunPolicy::kSoft;
+    if (policy == OverrunPolicy::kHard) {
+      abort_reason_ = name + " overran step " + std::to_string(step - 1) +
+                      " (overrun policy hard): not finished when tick " + std::to_string(step) +
+                      " was due (" + std::to_string(dt_ns_ / 1000) + " us per step)";
+      return false;
+    }
+    if (total_overruns_ <= 10 || (total_overruns_ & (total_overruns_ - 1)) == 0) {
+      log_->warn("overrun: {} had not finished step {} when tick {} was due ({} overruns so far)",
+                 name, step - 1, step, total_overruns_);
+    }
+    return true;
+  }
+
+  // Sleeps until the deadline; with --spin-us, sleeps until spin_us before it and spins the rest
+  // (a timer wake-up is late by the machine's scheduling latency, tens of us on a VM).
+  void sleep_until_ns(std::int64_t deadline_ns) const {
+    const std::int64_t wake_ns = deadline_ns - static_cast<std::int64_t>(options_.spin_us) * 1000;
+    timespec ts{static_cast<time_t>(wake_ns / 1'000'000'000),
+                static_cast<long>(wake_ns % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    while (options_.spin_us > 0 && monotonic_ns() < deadline_ns) {
+    }
+  }
+
+  // Real time: tick k at t0 + k dt on CLOCK_MONOTONIC (absolute deadlines: no drift), whether or
+  // not step k - 1 is finished (if not, an overrun). Paused time shifts t0.
+  void run_ticker() {
+    // The kernel may defer a timer by the thread's slack (50 us by default): ask for 1 ns.
+    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+    if (options_.rt_priority > 0) {
+      if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        log_->warn("--rt-priority: mlockall refused ({}); page faults may add jitter",
+                   std::strerror(errno));
+      }
+      sched_param param{};
+      param.sched_priority = options_.rt_priority;
+      if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param); error != 0) {
+        log_->warn("--rt-priority {}: SCHED_FIFO refused ({}); the ticker runs at normal priority",
+                   options_.rt_priority, std::strerror(error));
+      } else {
+        log_->info("ticker thread: SCHED_FIFO priority {}", options_.rt_priority);
+      }
+    }
+    std::int64_t t0 = monotonic_ns() + 1'000'000;  // 1 ms for the first deadline to be in time
+    for (std::uint64_t k = 0; k <= steps_ && !stop_ticker_.load(); ++k) {
+      sleep_until_ns(t0 + static_cast<std::int64_t>(k) * dt_ns_);
+      std::lock_guard<std::mutex> lock(step_mutex_);
+      if (stop_ticker_.load() || !abort_reason_.empty()) return;
+      if (paused_) {
+        // Wait for the resume here (the supervisor publishes PAUSE/RESUME); then shift t0 by the
+        // pause, so the deadlines stay dt apart in running time.
+        const std::int64_t paused_at = monotonic_ns();
+        while (paused_ && !stop_ticker_.load() && abort_reason_.empty()) {
+          step_mutex_.unlock();
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          step_mutex_.lock();
+        }
+        t0 += monotonic_ns() - paused_at;
+        if (stop_ticker_.load() || !abort_reason_.empty()) return;
+      }
+      if (!check_overrun_locked(k)) return;
+      if (k == steps_) return;  // the last step's deadline: checked, nothing more to tick
+      const std::int64_t deadline = t0 + static_cast<std::int64_t>(k) * dt_ns_;
+      tick_jitter_.add(monotonic_ns() - deadline);
+      current_step_ = k;
+      last_step_.store(k);
+      publish_tick_locked(hil::TICK_STEP, k);
+    }
+  }
+
+  void fill_timing(hil::ParticipantStatus& status) {
+    std::lock_guard<std::mutex> lock(timing_mutex_);
+    status.overruns(total_overruns_);
+    status.tick_jitter(to_idl(tick_jitter_.stats()));
+    status.overruns_by_participant().clear();
+    for (std::size_t i = 0; i < options_.required.size() && i < 8; ++i) {
+      hil::OverrunCount count;
+      count.participant(options_.required[i]);
+      count.overruns(overruns_[i]);
+      status.overruns_by_participant().push_back(count);
+    }
+  }
+
+  std::string describe_policies() const {
+    std::string out;
+    for (const auto& name : options_.required) {
+      const auto it = policy_.find(name);
+      out += (out.empty() ? "" : ", ") + name + "=" +
+             (it != policy_.end() && it->second == OverrunPolicy::kHard ? "hard" : "soft");
+    }
+    return out;
+  }
+
   std::uint32_t all_acked() const {
     std::uint32_t mask = 0;
     for (const auto& name : acknowledging_) mask |= 1u << index_.at(name);
@@ -215,7 +424,7 @@ class ClockMaster {
       current_step_ = step;
       acked_ = 0;
       step_complete_ = false;
-      step_started_ns_ = monotonic_ns();
+      if (!realtime_) step_started_ns_ = monotonic_ns();  // real time: reset on progress instead
       last_step_.store(step);
     }
     hil::ClockTick tick;
@@ -305,7 +514,15 @@ class ClockMaster {
           step_started_ns_ = monotonic_ns();
         }
         const std::int64_t now = monotonic_ns();
-        if (step_complete_ && !paused_) {
+        if (realtime_) {
+          if (!paused_ && now - step_started_ns_ > step_timeout_ns) {
+            abort_reason_ = "step " + std::to_string(completed_ + 1) + " not completed within " +
+                            fmt::format("{:g}", options_.step_timeout_s) +
+                            " s: " + options_.required[blocking_participant_locked()] +
+                            " has not finished it";
+            break;
+          }
+        } else if (step_complete_ && !paused_) {
           const std::uint64_t next = current_step_ + 1;
           const std::int64_t due =
               options_.rtf > 0 ? start_ns_ + static_cast<std::int64_t>(static_cast<double>(next) *
@@ -359,8 +576,8 @@ class ClockMaster {
         }
       }
       // Fine-grained while paced (tick deadlines), coarse otherwise.
-      std::this_thread::sleep_for(options_.rtf > 0 ? std::chrono::microseconds(100)
-                                                   : std::chrono::milliseconds(2));
+      std::this_thread::sleep_for(options_.rtf > 0 && !realtime_ ? std::chrono::microseconds(100)
+                                                                 : std::chrono::milliseconds(2));
     }
     std::lock_guard<std::mutex> lock(step_mutex_);
     if (!abort_reason_.empty()) {
@@ -372,6 +589,17 @@ class ClockMaster {
     const double wall_s = static_cast<double>(monotonic_ns() - start_ns_) * 1e-9;
     log_->info("run complete: {} steps in {:.3f} s ({:.0f} steps/s)", steps_, wall_s,
                static_cast<double>(steps_) / wall_s);
+    if (realtime_) {
+      // The last step's deadline (tick `steps`) is checked by the ticker; let it pass.
+      stop_ticker_.store(false);
+      step_mutex_.unlock();
+      ticker_.join();
+      step_mutex_.lock();
+      const auto jitter = tick_jitter_.stats();
+      log_->info("real time: {} overruns ({}); tick jitter p50 {} us, p99 {} us, max {} us",
+                 total_overruns_, describe_overruns(), jitter.p50_ns / 1000, jitter.p99_ns / 1000,
+                 jitter.max_ns / 1000);
+    }
     publish_tick_locked(hil::TICK_STOP, current_step_);
     set_state(hil::STATE_FINISHED, "");
     wait_for_finished();
@@ -407,6 +635,15 @@ class ClockMaster {
     status_->set_state(state, message);
   }
 
+  std::string describe_overruns() {
+    std::lock_guard<std::mutex> lock(timing_mutex_);
+    std::string out;
+    for (std::size_t i = 0; i < options_.required.size(); ++i) {
+      out += (out.empty() ? "" : ", ") + options_.required[i] + " " + std::to_string(overruns_[i]);
+    }
+    return out;
+  }
+
   const ClockOptions options_;
   const Scenario& scenario_;
   std::shared_ptr<spdlog::logger> log_;
@@ -437,15 +674,62 @@ class ClockMaster {
   std::string abort_reason_;
   std::atomic<std::uint64_t> last_step_{0};
 
+  // Real-time mode.
+  bool realtime_ = false;
+  std::map<std::string, OverrunPolicy> policy_;
+  std::vector<std::int64_t> last_acked_;  // per participant; -1 none (step_mutex_)
+  std::int64_t completed_ = -1;           // last step finished by all (step_mutex_)
+  std::vector<std::size_t> chain_;
+  std::thread ticker_;
+  std::atomic<bool> stop_ticker_{false};
+  std::mutex timing_mutex_;  // never held while calling into the status publisher
+  std::vector<std::uint64_t> overruns_;
+  std::uint64_t total_overruns_ = 0;
+  SharedDurationHistogram tick_jitter_;
+
   std::unique_ptr<StatusPublisher> status_;
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hil-clock: the clock master of a distributed lockstep run"};
+  CLI::App app{"hil-clock: the clock master of a distributed run (lockstep or real time)"};
   ClockOptions options;
   add_node_options(app, options.node);
+  app.add_option("--mode", options.mode,
+                 "lockstep: tick k after every ack of k-1; realtime: tick k at t0 + k dt of the "
+                 "wall clock, whatever the acks (docs/realtime.md)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--overrun", options.overrun_policies,
+                 "real-time mode: NAME=soft (count it, go on; the default) or NAME=hard (abort the "
+                 "run naming it), repeatable")
+      ->check([](const std::string& text) -> std::string {
+        const auto eq = text.find('=');
+        const std::string name = text.substr(0, eq);
+        if (eq == std::string::npos ||
+            (text.substr(eq + 1) != "soft" && text.substr(eq + 1) != "hard")) {
+          return "expected NAME=soft or NAME=hard, got '" + text + "'";
+        }
+        if (name != names::kPlant && name != names::kActuator && name != names::kController &&
+            name != names::kRecorder) {
+          return "unknown participant '" + name + "' (plant, actuator, controller or recorder)";
+        }
+        return "";
+      });
+  app.add_option("--free-running", options.free_running,
+                 "real-time mode: this participant is a rig outside the barrier on its own wall "
+                 "clock; its consumers use its latest sample (repeatable)")
+      ->check(CLI::IsMember({names::kPlant, names::kActuator, names::kController}));
+  app.add_option("--rt-priority", options.rt_priority,
+                 "real-time mode: SCHED_FIFO priority of the ticker thread (0 = normal scheduling)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  app.add_option("--spin-us", options.spin_us,
+                 "real-time mode: the ticker sleeps until this long before each deadline and spins "
+                 "the rest (less jitter for a core's share of CPU; 0 = sleep only)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   app.add_option("--rtf", options.rtf, "real-time factor: 0 = as fast as possible, 1 = real time")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
@@ -472,6 +756,25 @@ int main(int argc, char** argv) {
   std::sort(options.required.begin(), options.required.end());
   options.required.erase(std::unique(options.required.begin(), options.required.end()),
                          options.required.end());
+  if (!options.free_running.empty() && options.mode != "realtime") {
+    log->error(
+        "--free-running needs --mode realtime: a rig on its own wall clock cannot be "
+        "stepped in virtual time");
+    return kExitUsage;
+  }
+  for (const auto& rig : options.free_running) {
+    options.required.erase(std::remove(options.required.begin(), options.required.end(), rig),
+                           options.required.end());
+  }
+  if (options.required.empty()) {
+    log->error("no participant left in the barrier (--required minus --free-running)");
+    return kExitUsage;
+  }
+  if (options.mode == "realtime" && options.rtf > 0) {
+    log->error(
+        "--rtf paces lockstep mode; real-time mode runs at the wall clock (leave --rtf out)");
+    return kExitUsage;
+  }
   Shutdown::install();
   std::signal(SIGUSR1, on_pause_signal);
   std::signal(SIGUSR2, on_pause_signal);

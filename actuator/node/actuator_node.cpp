@@ -1,6 +1,9 @@
-// hil-actuator: the actuator-nonlinearity emulator (actuator core) as a lockstep participant
-// (docs/lockstep.md). On ActuatorCommand k: delta_k = chain(u_{k - command_delay}); publishes
-// ActuatorOutput k with delta_{k - output_delay}, the value the plant holds over step k; acks k.
+// hil-actuator: the actuator-nonlinearity emulator (actuator core) as a participant of a
+// distributed run (docs/lockstep.md, docs/realtime.md). On ActuatorCommand k: delta_k = chain(u_{k
+// - command_delay}); publishes ActuatorOutput k with delta_{k - output_delay}, the value the plant
+// holds over step k; acks k. With a free-running controller (a rig): on tick k, from the latest
+// command, whose age is measured. Free-running itself: its own loop at dt on its own wall clock,
+// from the latest command, stamping its own samples.
 #include <cmath>
 #include <mutex>
 
@@ -25,7 +28,9 @@ class ActuatorNode {
         command_link_(scenario.run.command_delay_steps),
         output_link_(scenario.run.output_delay_steps),
         dt_ns_(scenario.dt_ns()),
-        dt_s_(static_cast<double>(dt_ns_) * 1e-9) {
+        dt_s_(static_cast<double>(dt_ns_) * 1e-9),
+        rig_(runtime.free_running(names::kActuator)),
+        rig_controller_(runtime.free_running(names::kController)) {
     auto& p = rt_.participant();
     output_writer_ = p.make_writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
         topics::kActuatorOutput, hdds::per_step_qos());
@@ -34,6 +39,10 @@ class ActuatorNode {
         [this](const hil::ActuatorCommand& command, const hdds::SampleInfo& info) {
           on_command(command, info);
         });
+    if (rig_controller_) {
+      rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); });
+    }
+    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
   }
 
   bool wait_for_peers(std::chrono::milliseconds timeout) {
@@ -51,22 +60,69 @@ class ActuatorNode {
  private:
   void on_command(const hil::ActuatorCommand& command, const hdds::SampleInfo& info) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!rt_.accept_stamp(command.stamp(), topics::kActuatorCommand, info, next_step_)) return;
+    if (rig_ || rig_controller_) {
+      // The latest sample counts, whichever step it names.
+      const auto last = have_command_ ? std::optional<std::uint64_t>(command_step_) : std::nullopt;
+      if (!rt_.accept_rig_stamp(command.stamp(), topics::kActuatorCommand, info, last)) return;
+    } else if (!rt_.accept_stamp(command.stamp(), topics::kActuatorCommand, info, next_step_)) {
+      return;
+    }
     if (!std::isfinite(command.u_rad())) {
       rt_.reject(topics::kActuatorCommand, info, "u_rad is not finite");
       return;
     }
+    if (rig_ || rig_controller_) {
+      latest_u_ = command.u_rad();
+      command_step_ = command.stamp().step();
+      command_arrival_ns_ = monotonic_ns();
+      have_command_ = true;
+      if (rig_controller_) compute_due_steps();
+      return;
+    }
     const auto start = monotonic_ns();
     const std::uint64_t k = next_step_++;
+    compute(k, command.u_rad());
+    rt_.ack(k, monotonic_ns() - start);
+  }
+
+  void on_tick(const hil::ClockTick& tick) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_tick_ || tick.stamp().step() > latest_tick_) latest_tick_ = tick.stamp().step();
+    have_tick_ = true;
+    compute_due_steps();
+  }
+
+  // A free-running controller: delta_k on tick k from the latest command (none yet: it waits).
+  void compute_due_steps() {
+    while (have_command_ && have_tick_ && latest_tick_ >= next_step_) {
+      const auto start = monotonic_ns();
+      rt_.record_input_age(start - command_arrival_ns_);
+      const std::uint64_t k = next_step_++;
+      compute(k, latest_u_);
+      rt_.ack(k, monotonic_ns() - start);
+    }
+  }
+
+  // A free-running actuator: period n of its own clock from the latest command.
+  void free_running_period(std::uint64_t n) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_command_) return;  // no command yet: no output
+    rt_.record_input_age(monotonic_ns() - command_arrival_ns_);
+    compute(n, latest_u_);
+  }
+
+  // delta of step k (stamped k, t_k = k dt) from the command u; publishes ActuatorOutput k.
+  void compute(std::uint64_t k, double u_rad) {
     const double delta =
-        chain_.step(command_link_.pass(command.u_rad()), hil::sim::step_time_s(k, dt_ns_), dt_s_);
+        chain_.step(command_link_.pass(u_rad), hil::sim::step_time_s(k, dt_ns_), dt_s_);
     hil::ActuatorOutput output;
-    output.stamp(command.stamp());
+    output.stamp().run_id(rt_.run_id());
+    output.stamp().step(k);
+    output.stamp().t_ns(static_cast<std::int64_t>(k) * dt_ns_);
     output.delta_rad(output_link_.pass(delta));
-    output.u_rad(command.u_rad());
+    output.u_rad(u_rad);
     output.status(chain_.status());
     output_writer_.write(output);
-    rt_.ack(k, monotonic_ns() - start);
   }
 
   NodeRuntime& rt_;
@@ -76,8 +132,16 @@ class ActuatorNode {
   const double dt_s_;
   hdds::Writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_writer_;
   hdds::Reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_reader_;
+  const bool rig_, rig_controller_;
   std::mutex mutex_;
   std::uint64_t next_step_ = 0;
+  // Latest-sample input (a free-running controller, or this actuator free-running).
+  double latest_u_ = 0.0;
+  std::uint64_t command_step_ = 0;
+  std::int64_t command_arrival_ns_ = 0;
+  bool have_command_ = false;
+  std::uint64_t latest_tick_ = 0;
+  bool have_tick_ = false;
 };
 
 }  // namespace

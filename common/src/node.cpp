@@ -1,6 +1,9 @@
 #include "hil/common/node.hpp"
 
+#include <sys/prctl.h>
+#include <time.h>
 #include <unistd.h>
+#include <cerrno>
 #include <map>
 #include <sstream>
 
@@ -73,6 +76,16 @@ std::string describe_scenario_difference(const std::string& mine, const std::str
     if (ours.count(key) == 0u) return key + ": absent from mine, run " + value;
   }
   return "the scenario texts differ";
+}
+
+hil::TimingSummary to_idl(const TimingStats& stats) {
+  hil::TimingSummary out;
+  out.count(stats.count);
+  out.p50_ns(stats.p50_ns);
+  out.p99_ns(stats.p99_ns);
+  out.max_ns(stats.max_ns);
+  for (std::size_t i = 0; i < kCoarseBins; ++i) out.histogram()[i] = stats.coarse[i];
+  return out;
 }
 
 void add_node_options(CLI::App& app, NodeOptions& options) {
@@ -167,7 +180,12 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
   status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
       topics::kStatus, dds::status_qos(),
       [this](const hil::ParticipantStatus& status, const dds::SampleInfo&) {
-        if (status.participant().to_string() == names::kClock) clock_seen_ns_.store(monotonic_ns());
+        if (status.participant().to_string() != names::kClock) return;
+        clock_seen_ns_.store(monotonic_ns());
+        if (status.run_id() != run_id_.load()) return;
+        for (const auto& count : status.overruns_by_participant()) {
+          if (count.participant().to_string() == name_) overruns_.store(count.overruns());
+        }
       });
 
   // Every participant reads the control ticks: TICK_STOP ends its run even if it does not step on
@@ -184,12 +202,21 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
         status.run_id(run_id_.load());
         status.last_step(last_step_.load());
         status.rejected_samples(rejected_.load());
+        if (self_free_running_) status.mode(hil::MODE_FREE_RUNNING);
+        if (realtime()) {
+          status.overruns(self_free_running_ ? rig_overruns_.load() : overruns_.load());
+          status.compute(to_idl(compute_.stats()));
+          status.state_to_delta(to_idl(state_to_delta_.stats()));
+          status.input_age(to_idl(input_age_.stats()));
+        }
       },
       [this] { check_clock_alive(); });
   status_->start();
 }
 
 NodeRuntime::~NodeRuntime() {
+  stop_free_running_.store(true);
+  if (free_running_thread_.joinable()) free_running_thread_.join();
   status_->stop();
   status_->publish();  // the final state
   status_.reset();
@@ -291,10 +318,71 @@ const Scenario& NodeRuntime::accept_run_config() {
   for (const auto& who : config.acknowledging()) {
     if (who.to_string() == name_) acknowledging_ = true;
   }
+  self_free_running_.store(free_running(name_));
+  realtime_.store(config.mode() == hil::CLOCK_MODE_REALTIME);
   log_->info("run {}: scenario {} ({}), {} steps of {} ns", config.run_id(),
              config.scenario_name().to_string(), config.scenario_digest().to_string(),
              config.steps(), config.dt_ns());
   return scenario_;
+}
+
+bool NodeRuntime::free_running(const std::string& participant) const {
+  for (const auto& who : run_config_.free_running()) {
+    if (who.to_string() == participant) return true;
+  }
+  return false;
+}
+
+void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period) {
+  free_running_thread_ = std::thread([this, period = std::move(period)] {
+    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // wake at the deadline, not up to 50 us later
+    const std::int64_t dt_ns = run_config_.dt_ns();
+    // The run starts with tick 0 (state RUNNING); the rig's own time starts there.
+    while (!stop_free_running_.load() && !ended_.load() && status_->state() != hil::STATE_RUNNING) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    const std::int64_t t0 = monotonic_ns();
+    std::uint64_t n = 0;
+    while (!stop_free_running_.load() && !ended_.load()) {
+      const std::int64_t deadline = t0 + static_cast<std::int64_t>(n) * dt_ns;
+      timespec ts{static_cast<time_t>(deadline / 1'000'000'000),
+                  static_cast<long>(deadline % 1'000'000'000)};
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      }
+      if (stop_free_running_.load() || ended_.load()) break;
+      if (status_->state() == hil::STATE_RUNNING) {
+        const auto start = monotonic_ns();
+        period(n);
+        const auto end = monotonic_ns();
+        compute_.add(end - start);
+        last_step_.store(n);
+        // Skip the deadlines already missed: n dt stays the rig's wall time since t0.
+        const auto next = static_cast<std::uint64_t>((end - t0) / dt_ns) + 1;
+        if (next > n + 1) rig_overruns_.fetch_add(next - n - 1);
+        n = std::max(n + 1, next);
+      } else {
+        ++n;  // paused: the rig's clock goes on, nothing is computed
+      }
+    }
+  });
+}
+
+bool NodeRuntime::accept_rig_stamp(const hil::StepStamp& stamp, const char* topic,
+                                   const dds::SampleInfo& info,
+                                   std::optional<std::uint64_t> last_step) {
+  if (stamp.run_id() != run_id_.load()) {
+    reject(
+        topic, info,
+        "run " + std::to_string(stamp.run_id()) + ", expected " + std::to_string(run_id_.load()));
+    return false;
+  }
+  if (last_step && stamp.step() <= *last_step) {
+    reject(topic, info,
+           "step " + std::to_string(stamp.step()) + " is not newer than " +
+               std::to_string(*last_step));
+    return false;
+  }
+  return true;
 }
 
 void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick,
@@ -340,6 +428,7 @@ void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleIn
 
 void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
   last_step_.store(step);
+  if (realtime()) compute_.add(compute_ns);
   if (!acknowledging_) return;
   hil::StepAck a;
   a.stamp().run_id(run_id_.load());

@@ -1,6 +1,9 @@
-// hil-controller: the control law (controller core) as a lockstep participant (docs/lockstep.md).
-// Computes u_k when it has both tick k and PlantState k; publishes ActuatorCommand k, Reference k
-// and ControllerDiagnostics k, then acks k. The core's guard keeps every command finite.
+// hil-controller: the control law (controller core) as a participant of a distributed run.
+// Lockstep and real time (docs/lockstep.md, docs/realtime.md): computes u_k when it has both tick k
+// and PlantState k; publishes ActuatorCommand k, Reference k and ControllerDiagnostics k, then acks
+// k. With a free-running plant (a rig): on tick k, from the latest PlantState, whose age is
+// measured. Free-running itself: its own loop at dt on its own wall clock, from the latest state,
+// stamping its own samples. The core's guard keeps every command finite.
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -28,7 +31,9 @@ class ControllerNode {
         controller_(make_controller(scenario)),
         reference_(scenario.reference),
         dt_ns_(scenario.dt_ns()),
-        dt_s_(static_cast<double>(dt_ns_) * 1e-9) {
+        dt_s_(static_cast<double>(dt_ns_) * 1e-9),
+        rig_(runtime.free_running(names::kController)),
+        latest_state_(rig_ || runtime.free_running(names::kPlant)) {
     auto& p = rt_.participant();
     command_writer_ = p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
         topics::kActuatorCommand, hdds::per_step_qos());
@@ -42,7 +47,8 @@ class ControllerNode {
         [this](const hil::PlantState& state, const hdds::SampleInfo& info) {
           on_state(state, info);
         });
-    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); });
+    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, !rig_);
+    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
   }
 
   bool wait_for_peers(std::chrono::milliseconds timeout) {
@@ -63,6 +69,7 @@ class ControllerNode {
  private:
   void on_tick(const hil::ClockTick& tick) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (rig_) return;  // a rig runs on its own clock
     if (!have_tick_ || tick.stamp().step() > latest_tick_) {
       latest_tick_ = tick.stamp().step();
       have_tick_ = true;
@@ -72,7 +79,14 @@ class ControllerNode {
 
   void on_state(const hil::PlantState& state, const hdds::SampleInfo& info) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!rt_.accept_stamp(state.stamp(), topics::kPlantState, info, next_step_)) return;
+    if (latest_state_) {
+      // The latest sample counts, whichever step it names (a rig stamps its own).
+      const auto last =
+          have_state_ ? std::optional<std::uint64_t>(state_.stamp().step()) : std::nullopt;
+      if (!rt_.accept_rig_stamp(state.stamp(), topics::kPlantState, info, last)) return;
+    } else if (!rt_.accept_stamp(state.stamp(), topics::kPlantState, info, next_step_)) {
+      return;
+    }
     for (const double v : {state.gamma_rad(), state.theta_rad(), state.q_radps()}) {
       if (!std::isfinite(v) || std::fabs(v) > kMaxAngleRad) {
         rt_.reject(topics::kPlantState, info,
@@ -81,16 +95,41 @@ class ControllerNode {
       }
     }
     state_ = state;
+    state_arrival_ns_ = monotonic_ns();
     have_state_ = true;
-    compute_ready_steps();
+    if (!rig_) compute_ready_steps();
   }
 
-  // Step k runs when tick k and PlantState k are both here (in either order).
+  // Step k runs when tick k and PlantState k are both here (in either order); with a free-running
+  // plant, on tick k from the latest state.
   void compute_ready_steps() {
-    if (!have_state_ || !have_tick_ || latest_tick_ < next_step_) return;
+    while (have_state_ && have_tick_ && latest_tick_ >= next_step_) {
+      const auto start = monotonic_ns();
+      if (latest_state_) rt_.record_input_age(start - state_arrival_ns_);
+      const std::uint64_t k = next_step_++;
+      if (!latest_state_) have_state_ = false;
+      compute(k, start);
+      if (!latest_state_) return;
+      if (!have_tick_ || latest_tick_ < next_step_) return;
+      // Behind the ticks (an overrun): each missed step still gets its own command, in order.
+    }
+  }
+
+  // A free-running controller: period n computes u(n dt) of its own clock from the latest state.
+  void free_running_period(std::uint64_t n) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_state_) return;  // nothing measured yet: no command
     const auto start = monotonic_ns();
-    const std::uint64_t k = next_step_++;
-    have_state_ = false;
+    rt_.record_input_age(start - state_arrival_ns_);
+    compute(n, start);
+  }
+
+  // u_k from state_, stamped step k (t_k = k dt); publishes command, reference and diagnostics.
+  void compute(std::uint64_t k, std::int64_t start) {
+    hil::StepStamp stamp;
+    stamp.run_id(rt_.run_id());
+    stamp.step(k);
+    stamp.t_ns(static_cast<std::int64_t>(k) * dt_ns_);
     const double t_s = hil::sim::step_time_s(k, dt_ns_);
     hil::controller::Measurement m{};
     m.t_s = t_s;
@@ -102,20 +141,20 @@ class ControllerNode {
     const hil::controller::Diagnostics& d = controller_->diagnostics();
 
     hil::ActuatorCommand command;
-    command.stamp(state_.stamp());
+    command.stamp(stamp);
     command.u_rad(u);
     command.guard_flags(d.guard_flags);
     command_writer_.write(command);
 
     hil::Reference reference;
-    reference.stamp(state_.stamp());
+    reference.stamp(stamp);
     reference.gamma_d_rad(m.reference.gamma_d_rad);
     reference.gamma_d_dot_radps(m.reference.gamma_d_dot_radps);
     reference.gamma_d_ddot_radps2(m.reference.gamma_d_ddot_radps2);
     reference_writer_.write(reference);
 
     hil::ControllerDiagnostics diag;
-    diag.stamp(state_.stamp());
+    diag.stamp(stamp);
     diag.gamma_d_rad(m.reference.gamma_d_rad);
     diag.e1_rad(d.e1_rad);
     diag.e2_rad(d.e2_rad);
@@ -140,7 +179,7 @@ class ControllerNode {
     const std::int64_t compute_ns = monotonic_ns() - start;
     diag.compute_ns(compute_ns);
     diagnostics_writer_.write(diag);
-    rt_.ack(k, compute_ns);
+    if (!rig_) rt_.ack(k, compute_ns);
   }
 
   static constexpr double kMaxAngleRad = 3.14159265358979323846 / 2.0;
@@ -150,6 +189,8 @@ class ControllerNode {
   const hil::controller::ReferenceParams reference_;
   const std::int64_t dt_ns_;
   const double dt_s_;
+  const bool rig_;           // this controller is free-running
+  const bool latest_state_;  // use the latest PlantState (a free-running plant, or this rig)
   hdds::Writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_writer_;
   hdds::Writer<hil::Reference, hil::ReferencePubSubType> reference_writer_;
   hdds::Writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>
@@ -161,6 +202,7 @@ class ControllerNode {
   bool have_tick_ = false;
   bool have_state_ = false;
   hil::PlantState state_;
+  std::int64_t state_arrival_ns_ = 0;
 };
 
 }  // namespace

@@ -51,6 +51,11 @@ struct Options {
   std::vector<std::string> overrides;
   double rtf = 0.0;
   bool rtf_given = false;
+  std::string mode = "lockstep";
+  std::vector<std::string> overrun_policies;
+  std::vector<std::string> free_running;
+  int rt_priority = 0;
+  int spin_us = 0;
   int domain = -1;
   bool no_figures = false;
   bool quiet = false;
@@ -61,8 +66,66 @@ struct Options {
   std::string transport = "loopback";
   std::string interface_address;
   std::vector<std::string> peers;
+  std::string discovery_server = "127.0.0.1:11811";
   bool no_shm = false;
 };
+
+// metrics.json "realtime" (docs/metrics.md): the participants' own timing from their last status.
+nlohmann::json timing_json(const hil::TimingSummary& t) {
+  nlohmann::json counts = nlohmann::json::array();
+  for (const auto c : t.histogram()) counts.push_back(c);
+  return {{"count", t.count()},
+          {"p50", t.p50_ns()},
+          {"p99", t.p99_ns()},
+          {"max", t.max_ns()},
+          {"histogram", counts}};
+}
+
+nlohmann::json realtime_metrics(const std::map<std::string, launcher::PeerStatus>& peers,
+                                const Options& opt) {
+  nlohmann::json out;
+  nlohmann::json edges = nlohmann::json::array();
+  for (const auto e : common::kCoarseEdgesUs) edges.push_back(e);
+  out["histogram_upper_edges_us"] = edges;  // the last bin is everything above the last edge
+  nlohmann::json policy = nlohmann::json::object();
+  for (const char* name : {common::names::kPlant, common::names::kActuator,
+                           common::names::kController, common::names::kRecorder}) {
+    policy[name] = "soft";
+  }
+  for (const auto& text : opt.overrun_policies) {
+    const auto eq = text.find('=');
+    if (eq != std::string::npos) policy[text.substr(0, eq)] = text.substr(eq + 1);
+  }
+  out["overrun_policy"] = policy;
+  out["free_running"] = opt.free_running;
+  nlohmann::json overruns = nlohmann::json::object();
+  const auto clock = peers.find(common::names::kClock);
+  if (clock != peers.end()) {
+    overruns["total"] = clock->second.overruns;
+    for (const auto& [name, count] : clock->second.overruns_by_participant) overruns[name] = count;
+    out["tick_jitter_ns"] = timing_json(clock->second.tick_jitter);
+  } else {
+    overruns["total"] = nullptr;
+    out["tick_jitter_ns"] = nullptr;
+  }
+  out["overruns"] = overruns;
+  const auto plant = peers.find(common::names::kPlant);
+  out["state_to_delta_ns"] = plant != peers.end() && plant->second.state_to_delta.count() > 0
+                                 ? timing_json(plant->second.state_to_delta)
+                                 : nlohmann::json(nullptr);
+  nlohmann::json compute = nlohmann::json::object(), age = nlohmann::json::object(),
+                 rig_overruns = nlohmann::json::object();
+  for (const auto& [name, peer] : peers) {
+    if (name == common::names::kClock) continue;
+    if (peer.compute.count() > 0) compute[name] = timing_json(peer.compute);
+    if (peer.input_age.count() > 0) age[name] = timing_json(peer.input_age);
+    if (peer.mode == hil::MODE_FREE_RUNNING) rig_overruns[name] = peer.overruns;
+  }
+  out["compute_ns"] = compute;
+  out["input_age_ns"] = age;
+  out["rig_missed_periods"] = rig_overruns;
+  return out;
+}
 
 std::string default_scenario() {
   if (fs::exists(HIL_DEFAULT_SCENARIO)) return HIL_DEFAULT_SCENARIO;
@@ -208,6 +271,28 @@ int main(int argc, char** argv) {
       app.add_option("--rtf", opt.rtf,
                      "real-time factor of the lockstep clock (0 = as fast as possible)")
           ->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--mode", opt.mode,
+                 "lockstep (virtual time) or realtime (ticks on the wall clock at dt, overruns "
+                 "counted; docs/realtime.md)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--overrun", opt.overrun_policies,
+                 "real-time mode: NAME=soft (counted, the default) or NAME=hard (the run aborts "
+                 "naming it), repeatable");
+  app.add_option("--free-running", opt.free_running,
+                 "real-time mode: run this participant as a rig outside the barrier, on its own "
+                 "wall clock (repeatable; with --external, the rig is yours)")
+      ->check(CLI::IsMember(
+          {common::names::kPlant, common::names::kActuator, common::names::kController}));
+  app.add_option("--rt-priority", opt.rt_priority,
+                 "real-time mode: SCHED_FIFO priority of the clock's ticker (0 = normal)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  app.add_option("--spin-us", opt.spin_us,
+                 "real-time mode: the clock's ticker spins this long before each deadline (0 = "
+                 "sleep only)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   app.add_option("--domain", opt.domain, "DDS domain id (default: a free one picked for this run)")
       ->check(CLI::Range(0, 232));
   app.add_flag("--no-figures", opt.no_figures, "skip the gnuplot figures");
@@ -228,13 +313,28 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"loopback", "lan", "discovery-server"}))
       ->capture_default_str();
   app.add_option("--interface", opt.interface_address,
-                 "lan profile: IPv4 address of the interface");
+                 "lan and discovery-server profiles: IPv4 address of this machine's interface "
+                 "(used by the clock, the recorder and every node hil-run starts)");
   app.add_option("--peer", opt.peers,
                  "lan profile: unicast discovery peer a.b.c.d[:port] (repeatable)");
+  app.add_option("--discovery-server", opt.discovery_server,
+                 "discovery-server profile: server address host:port")
+      ->capture_default_str();
   app.add_flag("--no-shm", opt.no_shm,
                "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
   if (const int status = common::parse_command_line(app, argc, argv); status >= 0) return status;
   opt.rtf_given = rtf_option->count() > 0;
+  if (!opt.free_running.empty() && opt.mode != "realtime") {
+    std::fprintf(stderr,
+                 "hil-run: --free-running needs --mode realtime (a rig on its own wall clock "
+                 "cannot be stepped in virtual time)\n");
+    return common::kExitUsage;
+  }
+  if (opt.mode == "realtime" && opt.rtf_given) {
+    std::fprintf(stderr,
+                 "hil-run: --rtf paces lockstep mode; --mode realtime runs at the wall clock\n");
+    return common::kExitUsage;
+  }
   if (opt.scenario_path.empty()) opt.scenario_path = default_scenario();
 
   auto log = common::make_logger("hil-run", opt.log_level);
@@ -292,6 +392,9 @@ int main(int argc, char** argv) {
     transport_args.insert(transport_args.end(), {"--interface", opt.interface_address});
   }
   for (const auto& peer : opt.peers) transport_args.insert(transport_args.end(), {"--peer", peer});
+  if (opt.transport == "discovery-server") {
+    transport_args.insert(transport_args.end(), {"--discovery-server", opt.discovery_server});
+  }
   if (opt.no_shm) transport_args.push_back("--no-shm");
 
   // The children: the clock first, then every node that is not external.
@@ -308,11 +411,33 @@ int main(int argc, char** argv) {
     return child;
   };
   {
+    std::string required;
+    for (const char* name : {common::names::kPlant, common::names::kActuator,
+                             common::names::kController, common::names::kRecorder}) {
+      if (std::find(opt.free_running.begin(), opt.free_running.end(), name) !=
+          opt.free_running.end()) {
+        continue;  // a rig is outside the barrier
+      }
+      required += (required.empty() ? "" : ",") + std::string(name);
+    }
     std::vector<std::string> clock_args = {
         "--wait-timeout-s", format_number(opt.wait_timeout_s, true),
         "--step-timeout-s", format_number(opt.step_timeout_s, true),
-        "--required",       "plant,actuator,controller,recorder"};
+        "--required",       required,
+        "--mode",           opt.mode};
     if (opt.rtf_given) clock_args.insert(clock_args.end(), {"--rtf", format_number(opt.rtf, true)});
+    for (const auto& policy : opt.overrun_policies) {
+      clock_args.insert(clock_args.end(), {"--overrun", policy});
+    }
+    for (const auto& rig : opt.free_running) {
+      clock_args.insert(clock_args.end(), {"--free-running", rig});
+    }
+    if (opt.rt_priority > 0) {
+      clock_args.insert(clock_args.end(), {"--rt-priority", std::to_string(opt.rt_priority)});
+    }
+    if (opt.spin_us > 0) {
+      clock_args.insert(clock_args.end(), {"--spin-us", std::to_string(opt.spin_us)});
+    }
     children.push_back(make_child(common::names::kClock, clock_args));
   }
   for (const char* name : kNodeNames) {
@@ -362,6 +487,13 @@ int main(int argc, char** argv) {
         "that reaches this machine):\n  %s\n",
         name, format_number(opt.wait_timeout_s).c_str(), scenario_file.c_str(),
         join_command(command).c_str());
+    if (opt.transport != "loopback" && !opt.interface_address.empty()) {
+      // --interface above is this machine's address; the node needs its own.
+      const std::string peer =
+          opt.transport == "lan" ? " --peer " + opt.interface_address : std::string();
+      std::fprintf(stderr, "  (on another machine: --interface <that machine's address>%s)\n",
+                   peer.c_str());
+    }
   }
 
   // The recorder, in this process.
@@ -369,6 +501,7 @@ int main(int argc, char** argv) {
   node_options.common.domain_id = domain;
   node_options.common.transport = opt.transport;
   node_options.common.interface_address = opt.interface_address;
+  node_options.common.discovery_server = opt.discovery_server;
   node_options.common.log_level = opt.log_level;
   node_options.common.log_file = run_dir + "/recorder.log";
   node_options.common.scenario = scenario_file;
@@ -406,7 +539,8 @@ int main(int argc, char** argv) {
   // Supervise until every child has exited and the recorder is done, all bounded.
   const double dt_s = static_cast<double>(scenario.dt_ns()) * 1e-9;
   const double run_budget_s =
-      static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0));
+      static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0) +
+                                               (opt.mode == "realtime" ? dt_s * 1.5 : 0.0));
   std::int64_t overall_deadline_ns =
       launcher_start_ns +
       static_cast<std::int64_t>((opt.wait_timeout_s + 30.0 + run_budget_s) * 1e9);
@@ -617,6 +751,8 @@ int main(int argc, char** argv) {
                               : common::MetricsAccumulator(scenario).finish(0, false, end_reason);
   const std::uint64_t steps_done = recorder ? recorder->steps_recorded() : 0;
   m["mode"] = "distributed";
+  m["clock_mode"] = opt.mode;
+  if (opt.mode == "realtime") m["realtime"] = realtime_metrics(peers, opt);
   m["steps_per_s"] = wall_time_s > 0 ? nlohmann::json(static_cast<double>(steps_done) / wall_time_s)
                                      : nlohmann::json(nullptr);
   m["startup_s"] = tick0 != 0

@@ -104,6 +104,21 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
                                 const common::dds::SampleInfo& info) {
   const char* name = topic_name(topic);
   if (!series_) return nullptr;  // closed
+  if (rig_topic_[topic]) {
+    const bool have = (latest_.mask & (1u << topic)) != 0;
+    std::uint64_t last = 0;
+    if (have) {
+      last = topic == kState    ? latest_.state.stamp().step()
+             : topic == kOutput ? latest_.output.stamp().step()
+                                : latest_.diagnostics.stamp().step();
+    }
+    if (!runtime_.accept_rig_stamp(stamp, name, info,
+                                   have ? std::optional<std::uint64_t>(last) : std::nullopt)) {
+      return nullptr;
+    }
+    latest_.mask |= 1u << topic;
+    return &latest_;
+  }
   if (!runtime_.accept_stamp(stamp, name, info, std::nullopt)) return nullptr;
   const std::uint64_t step = stamp.step();
   const std::uint64_t next = next_step_.load();
@@ -142,15 +157,20 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
 }
 
 void Recorder::complete_steps() {
-  constexpr unsigned kAll = (1u << kTopicCount) - 1;
+  unsigned stepped = 0, rigs = 0;  // topics used by step, and rigs' topics used as the latest
+  for (unsigned topic = 0; topic < kTopicCount; ++topic)
+    (rig_topic_[topic] ? rigs : stepped) |= 1u << topic;
+  if (stepped == 0) return;  // every producer a rig: no step to assign a row to
   while (series_) {
     const std::uint64_t k = next_step_.load();
     Slot& slot = slots_[k % kWindow];
-    if (slot.step != k || slot.mask != kAll) return;
+    if ((latest_.mask & rigs) != rigs) return;
+    if (slot.step != k || (slot.mask & stepped) != stepped) return;
     const std::int64_t start_ns = common::monotonic_ns();
     // The same fields from the same sources as sim/src/in_process_runner.cpp.
-    const auto& x = slot.state;
-    const auto& diag = slot.diagnostics;
+    const auto& x = rig_topic_[kState] ? latest_.state : slot.state;
+    const auto& diag = rig_topic_[kDiagnostics] ? latest_.diagnostics : slot.diagnostics;
+    const auto& output = rig_topic_[kOutput] ? latest_.output : slot.output;
     common::StepRecord& r = record_;
     r.step = k;
     r.t_s = sim::step_time_s(k, dt_ns_);
@@ -160,7 +180,7 @@ void Recorder::complete_steps() {
     r.q_radps = x.q_radps();
     r.alpha_rad = x.alpha_rad();
     r.u_rad = diag.u_rad();
-    r.delta_rad = slot.output.delta_rad();
+    r.delta_rad = output.delta_rad();
     r.e1_rad = diag.e1_rad();
     r.e2_rad = diag.e2_rad();
     r.e3_radps = diag.e3_radps();
@@ -179,7 +199,7 @@ void Recorder::complete_steps() {
     r.d_w_radps = x.d_w_radps();
     r.d_n_radps2 = x.d_n_radps2();
     r.guard_flags = diag.guard_flags();
-    r.actuator_status = slot.output.status();
+    r.actuator_status = output.status();
     try {
       series_->write(r);
     } catch (const std::exception& e) {
@@ -208,6 +228,16 @@ void Recorder::on_status(const hil::ParticipantStatus& status) {
   peer.host = status.host().to_string();
   peer.message = status.message().to_string();
   peer.seen_ns = common::monotonic_ns();
+  peer.mode = status.mode();
+  peer.overruns = status.overruns();
+  peer.compute = status.compute();
+  peer.tick_jitter = status.tick_jitter();
+  peer.state_to_delta = status.state_to_delta();
+  peer.input_age = status.input_age();
+  peer.overruns_by_participant.clear();
+  for (const auto& count : status.overruns_by_participant()) {
+    peer.overruns_by_participant[count.participant().to_string()] = count.overruns();
+  }
 }
 
 std::map<std::string, PeerStatus> Recorder::peers() const {
@@ -231,6 +261,10 @@ void Recorder::close() {
 int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
   try {
     runtime_.accept_run_config();
+    std::lock_guard<std::mutex> lock(mutex_);
+    rig_topic_[kState] = runtime_.free_running(common::names::kPlant);
+    rig_topic_[kOutput] = runtime_.free_running(common::names::kActuator);
+    rig_topic_[kDiagnostics] = runtime_.free_running(common::names::kController);
   } catch (const common::RunRefused& e) {
     error = e.what();
     return common::kExitUsage;

@@ -1,6 +1,12 @@
-// hil-plant: the aircraft (plant core, eq. 1) as a lockstep participant (docs/lockstep.md).
-// Publishes PlantState k = x(t_k); on ActuatorOutput k integrates eq. (1) over [t_k, t_k + dt] with
-// delta_k held, publishes PlantState k+1 and acknowledges step k.
+// hil-plant: the aircraft (plant core, eq. 1) as a participant of a distributed run.
+// Lockstep (docs/lockstep.md): publishes PlantState k = x(t_k); on ActuatorOutput k integrates
+// eq. (1) over [t_k, t_k + dt] with delta_k held, publishes PlantState k+1 and acknowledges step k.
+// Real time (docs/realtime.md): the same schedule; the plant also reads every tick, to measure the
+// state-to-delta latency (tick k, the sampling instant of x(t_k), to delta_k's arrival). With a
+// free-running actuator: on tick k integrates [t_{k-1}, t_k] with the latest delta, publishes
+// PlantState k and acks k. Free-running itself (a simulated rig): its own loop at dt on its own
+// wall clock, integrating with the latest delta and stamping its own samples.
+#include <array>
 #include <cmath>
 #include <mutex>
 
@@ -25,7 +31,10 @@ class PlantNode {
         d_n_(scenario.d_n),
         dt_ns_(scenario.dt_ns()),
         dt_s_(static_cast<double>(dt_ns_) * 1e-9),
-        steps_(scenario.steps()) {
+        steps_(scenario.steps()),
+        realtime_(runtime.realtime()),
+        rig_(runtime.free_running(names::kPlant)),
+        rig_actuator_(runtime.free_running(names::kActuator)) {
     auto& p = rt_.participant();
     state_writer_ = p.make_writer<hil::PlantState, hil::PlantStatePubSubType>(topics::kPlantState,
                                                                               hdds::per_step_qos());
@@ -34,8 +43,10 @@ class PlantNode {
         [this](const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
           on_output(output, info);
         });
-    // Only the start (tick 0) matters to the plant: later states follow its own integration.
-    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, false);
+    // Lockstep: only the start (tick 0) matters to the plant; later states follow its own
+    // integration. Real time: every tick (the latency is measured from it). A rig: none.
+    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, realtime_ && !rig_);
+    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
   }
 
   // Readers of PlantState in this run: the controller, and the recorder if it is in the barrier.
@@ -70,32 +81,102 @@ class PlantNode {
 
   void on_tick(const hil::ClockTick& tick) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (tick.stamp().step() == 0 && !published_initial_) {
+    const std::uint64_t k = tick.stamp().step();
+    if (k == 0 && !published_initial_) {
       published_initial_ = true;
       publish_state(0);
+      if (rig_actuator_) rt_.ack(0, 0);
+      return;
+    }
+    if (!realtime_ || k <= latest_tick_) return;
+    latest_tick_ = k;
+    tick_arrival_ns_[k % tick_arrival_ns_.size()] = {k, monotonic_ns()};
+    if (rig_actuator_) step_on_latest_delta();
+  }
+
+  // Real time with a free-running actuator: state k over [t_{k-1}, t_k] with the latest delta.
+  void step_on_latest_delta() {
+    while (!ended_ && next_step_ + 1 <= latest_tick_ && next_step_ + 1 < steps_) {
+      if (!have_delta_) return;  // no delta from the rig yet: the step waits (an overrun)
+      const auto start = monotonic_ns();
+      rt_.record_input_age(start - delta_arrival_ns_);
+      const std::uint64_t k = ++next_step_;
+      if (!integrate(k - 1, latest_delta_)) return;
+      publish_state(k);
+      rt_.ack(k, monotonic_ns() - start);
     }
   }
 
-  void on_output(const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, next_step_)) return;
+  // One step of eq. (1) over [t_k, t_k + dt]; false (and the run fails) if the state ran away.
+  bool integrate(std::uint64_t k, double delta_rad) {
+    plant_.step(hil::sim::step_time_s(k, dt_ns_), dt_s_, delta_rad);
+    if (hil::sim::plant_state_runaway(plant_.state())) {
+      ended_ = true;
+      rt_.fail("diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k + 1));
+      return false;
+    }
+    return true;
+  }
+
+  bool delta_in_range(const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
     if (!std::isfinite(output.delta_rad()) || std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
       rt_.reject(
           topics::kActuatorOutput, info,
           "delta_rad " + std::to_string(output.delta_rad()) + " is not finite or beyond 90 deg");
+      return false;
+    }
+    return true;
+  }
+
+  void on_output(const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (rig_ || rig_actuator_) {
+      // The latest sample counts, whichever step it names.
+      const auto last = have_delta_ ? std::optional<std::uint64_t>(delta_step_) : std::nullopt;
+      const bool accepted =
+          rig_actuator_
+              ? rt_.accept_rig_stamp(output.stamp(), topics::kActuatorOutput, info, last)
+              : rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, std::nullopt);
+      if (!accepted || !delta_in_range(output, info)) return;
+      latest_delta_ = output.delta_rad();
+      delta_step_ = output.stamp().step();
+      delta_arrival_ns_ = monotonic_ns();
+      have_delta_ = true;
+      if (rig_actuator_) step_on_latest_delta();
       return;
     }
+    if (!rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, next_step_)) return;
+    if (!delta_in_range(output, info)) return;
     const auto start = monotonic_ns();
     const std::uint64_t k = next_step_++;
-    plant_.step(hil::sim::step_time_s(k, dt_ns_), dt_s_, output.delta_rad());
+    if (const auto& arrival = tick_arrival_ns_[k % tick_arrival_ns_.size()];
+        realtime_ && arrival.first == k && arrival.second != 0) {
+      // Tick k (the sampling instant of state k) arrived here before delta_k: the latency of the
+      // loop's three hops (tick to controller, command to actuator, delta to plant) and its work.
+      rt_.record_state_to_delta(start - arrival.second);
+    }
     if (k + 1 < steps_) {
-      if (hil::sim::plant_state_runaway(plant_.state())) {
-        rt_.fail("diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k + 1));
-        return;
-      }
+      if (!integrate(k, output.delta_rad())) return;
       publish_state(k + 1);  // data in flight: nobody uses it before tick k+1
     }
     rt_.ack(k, monotonic_ns() - start);
+  }
+
+  // A free-running plant (a simulated rig): period n publishes x(n dt) of its own clock,
+  // integrated over the last period with the latest delta. Until the first delta arrives the state
+  // is held (a real rig would hold its own initial elevator).
+  void free_running_period(std::uint64_t n) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (ended_) return;
+    if (n > 0 && have_delta_) {
+      rt_.record_input_age(monotonic_ns() - delta_arrival_ns_);
+      const std::uint64_t periods = n - rig_step_;  // > 1 after missed deadlines
+      for (std::uint64_t i = 0; i < periods; ++i) {
+        if (!integrate(rig_step_ + i, latest_delta_)) return;
+      }
+    }
+    rig_step_ = n;
+    publish_state(n);
   }
 
   static constexpr double kMaxDeflectionRad = 3.14159265358979323846 / 2.0;
@@ -108,9 +189,21 @@ class PlantNode {
   const std::uint64_t steps_;
   hdds::Writer<hil::PlantState, hil::PlantStatePubSubType> state_writer_;
   hdds::Reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_reader_;
+  const bool realtime_, rig_, rig_actuator_;
   std::mutex mutex_;
   std::uint64_t next_step_ = 0;
   bool published_initial_ = false;
+  bool ended_ = false;
+  // Real time.
+  std::uint64_t latest_tick_ = 0;
+  // (k, monotonic ns) of tick k's arrival, at k % 64.
+  std::array<std::pair<std::uint64_t, std::int64_t>, 64> tick_arrival_ns_{};
+  // Latest-sample input (a free-running actuator, or this plant free-running).
+  double latest_delta_ = 0.0;
+  std::uint64_t delta_step_ = 0;
+  std::int64_t delta_arrival_ns_ = 0;
+  bool have_delta_ = false;
+  std::uint64_t rig_step_ = 0;
 };
 
 }  // namespace

@@ -13,3 +13,5 @@ hil_add_gtest(NAME dds_test
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenario.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/scenario.cmake)
 endif()
+
+hil_add_gtest(NAME timing_test SOURCES timing_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)

@@ -27,6 +27,7 @@
 #include "hil/common/dds/participant.hpp"
 #include "hil/common/process.hpp"
 #include "hil/common/scenario.hpp"
+#include "hil/common/timing.hpp"
 
 namespace hil::common {
 
@@ -75,6 +76,9 @@ class RunRefused : public std::runtime_error {
 
 // The first difference between two canonical scenario texts, as "key: mine X, run Y" ("" if equal).
 std::string describe_scenario_difference(const std::string& mine, const std::string& run);
+
+// The IDL form of a timing summary (TimingSummary.idl).
+hil::TimingSummary to_idl(const TimingStats& stats);
 
 // The ParticipantStatus of one process (topic hil/participant/status): published every `period` by
 // its own thread (the heartbeat) and at once on a change of state. `fill` sets the fields that
@@ -136,6 +140,22 @@ class NodeRuntime {
   const Scenario& scenario() const { return scenario_; }
   std::uint64_t run_id() const { return run_id_; }
   const hil::RunConfig& run_config() const { return run_config_; }
+  // Real-time mode (RunConfig.mode, docs/realtime.md): ticks come on the wall clock whatever the
+  // acks; the node measures its timing and publishes it in its status.
+  bool realtime() const { return realtime_.load(); }
+  // Whether `participant` is a free-running rig of this run (RunConfig.free_running).
+  bool free_running(const std::string& participant) const;
+
+  // Real-time timing, published in the status (TimingSummary fields). ack() adds compute_ns.
+  void record_state_to_delta(std::int64_t ns) { state_to_delta_.add(ns); }
+  void record_input_age(std::int64_t ns) { input_age_.add(ns); }
+
+  // A free-running rig's loop: once the run has started (tick 0), calls `period(n)` at the wall-
+  // clock deadlines t0 + n dt (CLOCK_MONOTONIC, absolute: no drift) on a thread of its own, until
+  // the run ends. A period that ends after the next deadline has overrun: counted, and the missed
+  // deadlines are skipped (n jumps), so n dt stays the rig's wall time since t0. Joined before the
+  // participant is deleted.
+  void start_free_running(std::function<void(std::uint64_t n)> period);
 
   // Subscribes to every tick (topic hil/clock/tick); `on_tick` runs in the DDS listener thread for
   // each TICK_STEP of this run. Only a node that steps on ticks subscribes (the controller); every
@@ -161,6 +181,10 @@ class NodeRuntime {
   // <guid>: <why>", counts it and returns false.
   bool accept_stamp(const hil::StepStamp& stamp, const char* topic, const dds::SampleInfo& info,
                     std::optional<std::uint64_t> expected_step);
+  // The check for a sample of a free-running rig: the run must be this run and the step must be
+  // newer than `last_step` (if any); t_ns is the rig's own (not checked against step x dt).
+  bool accept_rig_stamp(const hil::StepStamp& stamp, const char* topic, const dds::SampleInfo& info,
+                        std::optional<std::uint64_t> last_step);
   // Logs and counts a rejected sample with a reason (non-finite value, out of range ...).
   void reject(const char* topic, const dds::SampleInfo& info, const std::string& why);
 
@@ -192,6 +216,15 @@ class NodeRuntime {
   dds::Reader<hil::ClockTick, hil::ClockTickPubSubType> control_reader_;
   dds::Reader<hil::ClockTick, hil::ClockTickPubSubType> tick_reader_;
   bool acknowledging_ = false;
+  // Set once by accept_run_config (read by the heartbeat thread).
+  std::atomic<bool> realtime_{false};
+  std::atomic<bool> self_free_running_{false};
+
+  SharedDurationHistogram compute_, state_to_delta_, input_age_;
+  std::atomic<std::uint64_t> overruns_{0};      // this node's, as the clock counts them
+  std::atomic<std::uint64_t> rig_overruns_{0};  // a free-running rig's own missed periods
+  std::atomic<bool> stop_free_running_{false};
+  std::thread free_running_thread_;
 
   std::function<void(const hil::ClockTick&)> on_tick_;
 

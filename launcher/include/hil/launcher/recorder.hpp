@@ -45,6 +45,11 @@ struct PeerStatus {
   std::string host;
   std::string message;
   std::int64_t seen_ns = 0;  // launcher's monotonic ns of the last heartbeat
+  // Real-time mode: the participant's own timing, as of its last status.
+  hil::ParticipationMode mode = hil::MODE_LOCKSTEP;
+  std::uint64_t overruns = 0;
+  hil::TimingSummary compute, tick_jitter, state_to_delta, input_age;
+  std::map<std::string, std::uint64_t> overruns_by_participant;  // the clock's
 };
 
 class Recorder {
@@ -91,7 +96,8 @@ class Recorder {
     hil::ControllerDiagnostics diagnostics;
   };
 
-  // Checks run, writer and step; returns the slot to fill or nullptr (the sample is rejected).
+  // Checks run, writer and step; returns the slot to fill or nullptr (the sample is rejected). The
+  // sample of a free-running rig's topic goes to latest_ instead (the returned slot).
   Slot* admit(Topic topic, const hil::StepStamp& stamp, const common::dds::SampleInfo& info);
   void complete_steps();  // with mutex_ held
   void on_status(const hil::ParticipantStatus& status);
@@ -106,6 +112,9 @@ class Recorder {
   common::MetricsAccumulator metrics_;
   common::StepRecord record_;
   std::array<Slot, kWindow> slots_;
+  // Real time with free-running rigs: their topics are used as the latest sample, not by step.
+  std::array<bool, kTopicCount> rig_topic_{};
+  Slot latest_;  // latest_.mask: which rig topics have a sample
   std::array<std::optional<eprosima::fastrtps::rtps::InstanceHandle_t>, kTopicCount> writers_;
   std::atomic<std::uint64_t> next_step_{0};
   std::atomic<std::int64_t> tick0_ns_{0};
