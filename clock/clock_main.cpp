@@ -309,7 +309,9 @@ class ClockMaster {
   // Tick `step` is due: step - 1 must be finished, else the participant holding it overran.
   // With step_mutex_ held. Returns false if a hard overrun aborts the run.
   bool check_overrun_locked(std::uint64_t step) {
-    if (step == 0 || completed_ >= static_cast<std::int64_t>(step) - 1) return true;
+    // Step 0 is not judged: its chain opens every writer's first delivery (Fast DDS opens a
+    // shared-memory port on the first send), which can take milliseconds once per run.
+    if (step <= 1 || completed_ >= static_cast<std::int64_t>(step) - 1) return true;
     const std::size_t who = blocking_participant_locked();
     const std::string& name = options_.required[who];
     {
@@ -363,8 +365,9 @@ class ClockMaster {
       }
     }
     std::int64_t t0 = monotonic_ns() + 1'000'000;  // 1 ms for the first deadline to be in time
+    auto due = [&](std::uint64_t k) { return t0 + static_cast<std::int64_t>(k) * dt_ns_; };
     for (std::uint64_t k = 0; k <= steps_ && !stop_ticker_.load(); ++k) {
-      sleep_until_ns(t0 + static_cast<std::int64_t>(k) * dt_ns_);
+      sleep_until_ns(due(k));
       std::lock_guard<std::mutex> lock(step_mutex_);
       if (stop_ticker_.load() || !abort_reason_.empty()) return;
       if (paused_) {
@@ -381,8 +384,7 @@ class ClockMaster {
       }
       if (!check_overrun_locked(k)) return;
       if (k == steps_) return;  // the last step's deadline: checked, nothing more to tick
-      const std::int64_t deadline = t0 + static_cast<std::int64_t>(k) * dt_ns_;
-      tick_jitter_.add(monotonic_ns() - deadline);
+      tick_jitter_.add(monotonic_ns() - due(k));
       current_step_ = k;
       last_step_.store(k);
       publish_tick_locked(hil::TICK_STEP, k);

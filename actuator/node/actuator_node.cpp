@@ -33,9 +33,9 @@ class ActuatorNode {
         rig_controller_(runtime.free_running(names::kController)) {
     auto& p = rt_.participant();
     output_writer_ = p.make_writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
-        topics::kActuatorOutput, hdds::per_step_qos());
+        topics::kActuatorOutput, rt_.data_qos());
     command_reader_ = p.make_reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
-        topics::kActuatorCommand, hdds::per_step_qos(),
+        topics::kActuatorCommand, rt_.data_qos(),
         [this](const hil::ActuatorCommand& command, const hdds::SampleInfo& info) {
           on_command(command, info);
         });
@@ -104,11 +104,18 @@ class ActuatorNode {
   }
 
   // A free-running actuator: period n of its own clock from the latest command.
+  // The lock covers only the copy of the input, never a DDS write (see the controller's).
   void free_running_period(std::uint64_t n) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!have_command_) return;  // no command yet: no output
-    rt_.record_input_age(monotonic_ns() - command_arrival_ns_);
-    compute(n, latest_u_);
+    double u_rad;
+    std::int64_t arrival_ns;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!have_command_) return;  // no command yet: no output
+      u_rad = latest_u_;
+      arrival_ns = command_arrival_ns_;
+    }
+    rt_.record_input_age(monotonic_ns() - arrival_ns);
+    compute(n, u_rad);
   }
 
   // delta of step k (stamped k, t_k = k dt) from the command u; publishes ActuatorOutput k.

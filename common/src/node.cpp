@@ -326,6 +326,10 @@ const Scenario& NodeRuntime::accept_run_config() {
   return scenario_;
 }
 
+dds::QosPreset NodeRuntime::data_qos() const {
+  return dds::per_step_qos(realtime() ? kRealtimeDataDepth : dds::kDefaultPerStepDepth);
+}
+
 bool NodeRuntime::free_running(const std::string& participant) const {
   for (const auto& who : run_config_.free_running()) {
     if (who.to_string() == participant) return true;

@@ -1,3 +1,4 @@
+#include <mutex>
 #include "hil/common/process.hpp"
 
 #include <atomic>
@@ -74,7 +75,15 @@ std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::
   logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%-5l%$ [%n] %v");
   logger->set_level(spdlog::level::from_str(level));
   logger->flush_on(spdlog::level::warn);
-  spdlog::register_logger(logger);
+  // The process's first logger is also spdlog's default (which registers it), for library code
+  // such as the DDS endpoints.
+  static std::once_flag default_set;
+  bool made_default = false;
+  std::call_once(default_set, [&] {
+    spdlog::set_default_logger(logger);
+    made_default = true;
+  });
+  if (!made_default) spdlog::register_logger(logger);
   // Log files are read while a run goes on (tail -f, the tests): flush the rest every second.
   static const bool periodic_flush = [] {
     spdlog::flush_every(std::chrono::seconds(1));

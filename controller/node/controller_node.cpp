@@ -33,17 +33,18 @@ class ControllerNode {
         dt_ns_(scenario.dt_ns()),
         dt_s_(static_cast<double>(dt_ns_) * 1e-9),
         rig_(runtime.free_running(names::kController)),
-        latest_state_(rig_ || runtime.free_running(names::kPlant)) {
+        latest_state_(rig_ || runtime.free_running(names::kPlant)),
+        queue_ahead_(!latest_state_ && runtime.free_running(names::kActuator)) {
     auto& p = rt_.participant();
     command_writer_ = p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
-        topics::kActuatorCommand, hdds::per_step_qos());
-    reference_writer_ = p.make_writer<hil::Reference, hil::ReferencePubSubType>(
-        topics::kReference, hdds::per_step_qos());
+        topics::kActuatorCommand, rt_.data_qos());
+    reference_writer_ =
+        p.make_writer<hil::Reference, hil::ReferencePubSubType>(topics::kReference, rt_.data_qos());
     diagnostics_writer_ =
         p.make_writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
-            topics::kDiagnostics, hdds::per_step_qos());
+            topics::kDiagnostics, rt_.data_qos());
     state_reader_ = p.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
-        topics::kPlantState, hdds::per_step_qos(),
+        topics::kPlantState, rt_.data_qos(),
         [this](const hil::PlantState& state, const hdds::SampleInfo& info) {
           on_state(state, info);
         });
@@ -84,6 +85,16 @@ class ControllerNode {
       const auto last =
           have_state_ ? std::optional<std::uint64_t>(state_.stamp().step()) : std::nullopt;
       if (!rt_.accept_rig_stamp(state.stamp(), topics::kPlantState, info, last)) return;
+    } else if (queue_ahead_) {
+      // A free-running actuator: the plant steps on ticks and can run ahead of this controller.
+      if (!rt_.accept_stamp(state.stamp(), topics::kPlantState, info, std::nullopt)) return;
+      const std::uint64_t step = state.stamp().step();
+      if (step < next_step_ || step >= next_step_ + kQueueDepth || queued_.count(step) != 0u) {
+        rt_.reject(topics::kPlantState, info,
+                   "step " + std::to_string(step) + " outside [" + std::to_string(next_step_) +
+                       ", " + std::to_string(next_step_ + kQueueDepth) + ") or repeated");
+        return;
+      }
     } else if (!rt_.accept_stamp(state.stamp(), topics::kPlantState, info, next_step_)) {
       return;
     }
@@ -94,21 +105,35 @@ class ControllerNode {
         return;
       }
     }
-    state_ = state;
-    state_arrival_ns_ = monotonic_ns();
-    have_state_ = true;
+    if (queue_ahead_) {
+      queued_[state.stamp().step()] = state;
+    } else {
+      state_ = state;
+      state_arrival_ns_ = monotonic_ns();
+      have_state_ = true;
+    }
     if (!rig_) compute_ready_steps();
   }
 
   // Step k runs when tick k and PlantState k are both here (in either order); with a free-running
   // plant, on tick k from the latest state.
   void compute_ready_steps() {
+    if (queue_ahead_) {
+      while (have_tick_ && latest_tick_ >= next_step_ && !queued_.empty() &&
+             queued_.begin()->first == next_step_) {
+        state_ = queued_.begin()->second;
+        queued_.erase(queued_.begin());
+        const auto start = monotonic_ns();
+        compute(next_step_++, state_, start);
+      }
+      return;
+    }
     while (have_state_ && have_tick_ && latest_tick_ >= next_step_) {
       const auto start = monotonic_ns();
       if (latest_state_) rt_.record_input_age(start - state_arrival_ns_);
       const std::uint64_t k = next_step_++;
       if (!latest_state_) have_state_ = false;
-      compute(k, start);
+      compute(k, state_, start);
       if (!latest_state_) return;
       if (!have_tick_ || latest_tick_ < next_step_) return;
       // Behind the ticks (an overrun): each missed step still gets its own command, in order.
@@ -116,16 +141,24 @@ class ControllerNode {
   }
 
   // A free-running controller: period n computes u(n dt) of its own clock from the latest state.
+  // The lock covers only the copy of the input: never hold it across a DDS write, which a listener
+  // thread (blocked on the lock) may be needed for.
   void free_running_period(std::uint64_t n) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!have_state_) return;  // nothing measured yet: no command
+    hil::PlantState state;
+    std::int64_t arrival_ns;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!have_state_) return;  // nothing measured yet: no command
+      state = state_;
+      arrival_ns = state_arrival_ns_;
+    }
     const auto start = monotonic_ns();
-    rt_.record_input_age(start - state_arrival_ns_);
-    compute(n, start);
+    rt_.record_input_age(start - arrival_ns);
+    compute(n, state, start);
   }
 
-  // u_k from state_, stamped step k (t_k = k dt); publishes command, reference and diagnostics.
-  void compute(std::uint64_t k, std::int64_t start) {
+  // u_k from `state`, stamped step k (t_k = k dt); publishes command, reference and diagnostics.
+  void compute(std::uint64_t k, const hil::PlantState& state, std::int64_t start) {
     hil::StepStamp stamp;
     stamp.run_id(rt_.run_id());
     stamp.step(k);
@@ -133,9 +166,9 @@ class ControllerNode {
     const double t_s = hil::sim::step_time_s(k, dt_ns_);
     hil::controller::Measurement m{};
     m.t_s = t_s;
-    m.gamma_rad = state_.gamma_rad();
-    m.theta_rad = state_.theta_rad();
-    m.q_radps = state_.q_radps();
+    m.gamma_rad = state.gamma_rad();
+    m.theta_rad = state.theta_rad();
+    m.q_radps = state.q_radps();
     m.reference = hil::controller::reference_at(reference_, t_s);
     const double u = controller_->step(m, dt_s_);
     const hil::controller::Diagnostics& d = controller_->diagnostics();
@@ -191,6 +224,9 @@ class ControllerNode {
   const double dt_s_;
   const bool rig_;           // this controller is free-running
   const bool latest_state_;  // use the latest PlantState (a free-running plant, or this rig)
+  const bool queue_ahead_;   // hold states of later steps (a free-running actuator)
+  static constexpr std::uint64_t kQueueDepth = 64;
+  std::map<std::uint64_t, hil::PlantState> queued_;
   hdds::Writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_writer_;
   hdds::Writer<hil::Reference, hil::ReferencePubSubType> reference_writer_;
   hdds::Writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>

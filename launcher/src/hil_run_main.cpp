@@ -696,6 +696,11 @@ int main(int argc, char** argv) {
   std::map<std::string, launcher::PeerStatus> peers;
   std::uint64_t recorder_rejected = 0;
   if (recorder) {
+    if (!recorder->complete()) {
+      if (const std::string pending = recorder->describe_pending(); !pending.empty()) {
+        log->warn("{}", pending);
+      }
+    }
     recorder->close();
     peers = recorder->peers();
     recorder_rejected = recorder->rejected();

@@ -240,6 +240,25 @@ void Recorder::on_status(const hil::ParticipantStatus& status) {
   }
 }
 
+std::string Recorder::describe_pending() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::uint64_t k = next_step_.load();
+  if (k >= steps_) return "";
+  const Slot& slot = slots_[k % kWindow];
+  std::string has, lacks;
+  for (unsigned topic = 0; topic < kTopicCount; ++topic) {
+    const bool present = rig_topic_[topic] ? (latest_.mask & (1u << topic)) != 0
+                                           : slot.step == k && (slot.mask & (1u << topic)) != 0;
+    std::string& list = present ? has : lacks;
+    list += (list.empty() ? "" : ", ") + std::string(topic_name(topic));
+  }
+  std::uint64_t buffered = 0;
+  for (const Slot& s : slots_) buffered += s.step != ~0ull && s.step > k ? 1 : 0;
+  return "recorder at step " + std::to_string(k) + ": has " + (has.empty() ? "nothing" : has) +
+         "; lacks " + (lacks.empty() ? "nothing" : lacks) + "; " + std::to_string(buffered) +
+         " later step(s) buffered";
+}
+
 std::map<std::string, PeerStatus> Recorder::peers() const {
   std::lock_guard<std::mutex> lock(peers_mutex_);
   return peers_;

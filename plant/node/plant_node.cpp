@@ -7,6 +7,7 @@
 // PlantState k and acks k. Free-running itself (a simulated rig): its own loop at dt on its own
 // wall clock, integrating with the latest delta and stamping its own samples.
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <mutex>
 
@@ -37,9 +38,9 @@ class PlantNode {
         rig_actuator_(runtime.free_running(names::kActuator)) {
     auto& p = rt_.participant();
     state_writer_ = p.make_writer<hil::PlantState, hil::PlantStatePubSubType>(topics::kPlantState,
-                                                                              hdds::per_step_qos());
+                                                                              rt_.data_qos());
     output_reader_ = p.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
-        topics::kActuatorOutput, hdds::per_step_qos(),
+        topics::kActuatorOutput, rt_.data_qos(),
         [this](const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
           on_output(output, info);
         });
@@ -82,6 +83,7 @@ class PlantNode {
   void on_tick(const hil::ClockTick& tick) {
     std::lock_guard<std::mutex> lock(mutex_);
     const std::uint64_t k = tick.stamp().step();
+    if (rig_) return;  // a rig publishes on its own clock
     if (k == 0 && !published_initial_) {
       published_initial_ = true;
       publish_state(0);
@@ -165,14 +167,24 @@ class PlantNode {
   // A free-running plant (a simulated rig): period n publishes x(n dt) of its own clock,
   // integrated over the last period with the latest delta. Until the first delta arrives the state
   // is held (a real rig would hold its own initial elevator).
+  // The lock covers only the copy of the input, never a DDS write (see the controller's); only this
+  // thread integrates and publishes in a free-running plant.
   void free_running_period(std::uint64_t n) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (ended_) return;
-    if (n > 0 && have_delta_) {
-      rt_.record_input_age(monotonic_ns() - delta_arrival_ns_);
+    double delta_rad;
+    std::int64_t arrival_ns;
+    bool have_delta;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (ended_) return;
+      delta_rad = latest_delta_;
+      arrival_ns = delta_arrival_ns_;
+      have_delta = have_delta_;
+    }
+    if (n > 0 && have_delta) {
+      rt_.record_input_age(monotonic_ns() - arrival_ns);
       const std::uint64_t periods = n - rig_step_;  // > 1 after missed deadlines
       for (std::uint64_t i = 0; i < periods; ++i) {
-        if (!integrate(rig_step_ + i, latest_delta_)) return;
+        if (!integrate(rig_step_ + i, delta_rad)) return;
       }
     }
     rig_step_ = n;
@@ -193,11 +205,11 @@ class PlantNode {
   std::mutex mutex_;
   std::uint64_t next_step_ = 0;
   bool published_initial_ = false;
-  bool ended_ = false;
+  std::atomic<bool> ended_{false};  // the rig thread sets it outside the lock
   // Real time.
   std::uint64_t latest_tick_ = 0;
-  // (k, monotonic ns) of tick k's arrival, at k % 64.
-  std::array<std::pair<std::uint64_t, std::int64_t>, 64> tick_arrival_ns_{};
+  // (k, monotonic ns) of tick k's arrival, at k % 1024 (the chain may lag the ticks after a stall).
+  std::array<std::pair<std::uint64_t, std::int64_t>, 1024> tick_arrival_ns_{};
   // Latest-sample input (a free-running actuator, or this plant free-running).
   double latest_delta_ = 0.0;
   std::uint64_t delta_step_ = 0;

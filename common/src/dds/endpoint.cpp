@@ -253,6 +253,13 @@ void ReaderCore::on_data_available(fdds::DataReader* reader) {
   changed_.notify_all();
 }
 
+void ReaderCore::on_sample_lost(fdds::DataReader* /*reader*/,
+                                const fdds::SampleLostStatus& status) {
+  samples_lost_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
+  spdlog::warn("{}: {} sample(s) lost by this reader ({} in all)", topic_,
+               status.total_count_change, status.total_count);
+}
+
 void ReaderCore::on_subscription_matched(fdds::DataReader* /*reader*/,
                                          const fdds::SubscriptionMatchedStatus& info) {
   bool lost = false;

@@ -90,6 +90,12 @@ fdds::DataWriterQos writer_qos(const QosPreset& preset) {
   qos.liveliness().lease_duration = duration(preset.liveliness_lease);
   qos.liveliness().announcement_period = duration(preset.liveliness_announcement);
   // Data-sharing: left to Fast DDS (AUTO), see docs/topics.md.
+  if (preset.topic_class == TopicClass::kPerStep) {
+    // A dropped datagram (a full shared-memory port queue, a lost UDP packet) is repaired only
+    // after the reader learns of it from a heartbeat: Fast DDS's default period, 3 s, is longer
+    // than a step's timeout (2 s). 50 ms bounds the repair of a per-step sample.
+    qos.reliable_writer_qos().times.heartbeatPeriod = duration(kPerStepHeartbeatPeriod);
+  }
   return qos;
 }
 

@@ -77,6 +77,9 @@ class RunRefused : public std::runtime_error {
 // The first difference between two canonical scenario texts, as "key: mine X, run Y" ("" if equal).
 std::string describe_scenario_difference(const std::string& mine, const std::string& run);
 
+// History depth of the per-step data topics in real-time mode (NodeRuntime::data_qos).
+inline constexpr std::int32_t kRealtimeDataDepth = 256;
+
 // The IDL form of a timing summary (TimingSummary.idl).
 hil::TimingSummary to_idl(const TimingStats& stats);
 
@@ -143,6 +146,11 @@ class NodeRuntime {
   // Real-time mode (RunConfig.mode, docs/realtime.md): ticks come on the wall clock whatever the
   // acks; the node measures its timing and publishes it in its status.
   bool realtime() const { return realtime_.load(); }
+  // The QoS of the per-step data topics (state, command, output, reference, diagnostics). Lockstep
+  // keeps at most two samples per topic in flight; in real time the chain can fall behind the
+  // ticks (an overrun, a stalled process) and a keep-last writer would drop a sample a slow reader
+  // has not acknowledged yet, so the depth is kRealtimeDataDepth.
+  dds::QosPreset data_qos() const;
   // Whether `participant` is a free-running rig of this run (RunConfig.free_running).
   bool free_running(const std::string& participant) const;
 

@@ -30,10 +30,10 @@ namespace hil::launcher {
 // Reader depth of the recorder's per-step readers. Lockstep bounds what is in flight per topic: the
 // recorder acknowledges step k only when it holds all three samples of k, and the clock ticks k + 1
 // only after that, so at most two samples per topic are unread at a time (PlantState k + 1 leaves
-// the plant with its ack of k). The listener takes every sample as it arrives. 16 leaves room for
-// stray writers (a monitor, an injector) on the same non-keyed topic without evicting the plant's
-// sample; the writers' own keep-last depth (8) is the real bound on the path.
-inline constexpr std::int32_t kRecorderReaderDepth = 16;
+// the plant with its ack of k). In real time the ticks do not wait, and after a stall the recorder
+// may hold many steps: the depth is the writers' real-time depth (common::kRealtimeDataDepth). The
+// listener takes every sample as it arrives, so the depth costs nothing in lockstep.
+inline constexpr std::int32_t kRecorderReaderDepth = common::kRealtimeDataDepth;
 
 // What the recorder knows about another participant from its ParticipantStatus.
 struct PeerStatus {
@@ -83,11 +83,18 @@ class Recorder {
   void close();
 
   std::map<std::string, PeerStatus> peers() const;
+  // What the next step's row still waits for ("step 422: has PlantState, lacks ActuatorOutput,
+  // ..."), or "" when nothing is pending: for the error message of a run that stalled.
+  std::string describe_pending() const;
   const common::MetricsAccumulator& metrics() const { return metrics_; }
 
  private:
   enum Topic : unsigned { kState = 0, kOutput, kDiagnostics, kTopicCount };
-  static constexpr std::uint64_t kWindow = 8;
+  // Steps held at once: lockstep needs 2. In real time the loop does not wait for the recorder: a
+  // sample repaired late (a lost datagram, resent after the writer's next heartbeat) holds the
+  // recorder's row while the loop goes on, and every later sample must still find a slot. 2048
+  // steps (2 s at 1 kHz, the step timeout) of about 0.5 KB each.
+  static constexpr std::uint64_t kWindow = 2048;
   struct Slot {
     std::uint64_t step = ~0ull;
     unsigned mask = 0;

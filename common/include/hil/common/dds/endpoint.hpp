@@ -138,10 +138,15 @@ class ReaderCore final : public eprosima::fastdds::dds::DataReaderListener {
   void on_requested_incompatible_qos(
       eprosima::fastdds::dds::DataReader* reader,
       const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& status) override;
+  // A sample the reader will never get (Fast DDS gave up on it): logged with the topic, counted.
+  void on_sample_lost(eprosima::fastdds::dds::DataReader* reader,
+                      const eprosima::fastdds::dds::SampleLostStatus& status) override;
+  std::uint64_t samples_lost() const { return samples_lost_.load(); }
 
  private:
   void report(const PeerLost& event);
 
+  std::atomic<std::uint64_t> samples_lost_{0};
   const std::string topic_;
   const WakeMode wake_;
   const DataHook on_data_;

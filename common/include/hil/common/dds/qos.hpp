@@ -35,6 +35,9 @@ struct QosPreset {
 inline constexpr std::int32_t kDefaultPerStepDepth = 8;
 inline constexpr std::chrono::milliseconds kDefaultLivelinessLease{200};
 inline constexpr std::chrono::milliseconds kDefaultLivelinessAnnouncement{50};
+// Heartbeat period of per-step writers (Fast DDS's default is 3 s): how soon a lost sample is
+// repaired.
+inline constexpr std::chrono::milliseconds kPerStepHeartbeatPeriod{50};
 
 // Reliable, volatile, keep-last `depth` on both sides, liveliness AUTOMATIC with a short lease,
 // synchronous publishing.
