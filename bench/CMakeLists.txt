@@ -7,3 +7,7 @@ target_compile_definitions(hil-bench-cores PRIVATE HIL_SCENARIO_DIR="${PROJECT_S
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/distributed/CMakeLists.txt)
   add_subdirectory(distributed)
 endif()
+
+# The real-time benchmark's reference: a bare periodic thread (bench/realtime/run.sh).
+add_executable(hil-bench-timer realtime/timer_reference.cpp)
+target_link_libraries(hil-bench-timer PRIVATE hil::process hil::warnings)

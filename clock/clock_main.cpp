@@ -36,15 +36,9 @@ extern "C" void on_pause_signal(int signal_number) {
   g_pause_request.store(signal_number == SIGUSR1 ? 1 : -1);
 }
 
-enum class OverrunPolicy { kSoft, kHard };
-
 struct ClockOptions {
   NodeOptions node;
-  std::string mode = "lockstep";              // lockstep | realtime
-  std::vector<std::string> overrun_policies;  // NAME=soft|hard (real-time mode)
-  std::vector<std::string> free_running;      // rigs outside the barrier (real-time mode)
-  int rt_priority = 0;                        // SCHED_FIFO priority of the ticker, 0 = normal
-  int spin_us = 0;  // sleep until this long before a deadline, then spin (0 = sleep only)
+  RealtimeOptions realtime;
   double rtf = 0.0;
   double wait_timeout_s = 15.0;
   double step_timeout_s = 2.0;
@@ -84,13 +78,8 @@ class ClockMaster {
     run_id_ = (static_cast<std::uint64_t>(entropy()) << 32 | entropy()) ^
               static_cast<std::uint64_t>(monotonic_ns());
     if (run_id_ == 0) run_id_ = 1;
-    realtime_ = options.mode == "realtime";
+    realtime_ = options.realtime.realtime();
     for (std::size_t i = 0; i < options.required.size(); ++i) index_[options.required[i]] = i;
-    for (const auto& text : options.overrun_policies) {
-      const auto eq = text.find('=');
-      policy_[text.substr(0, eq)] =
-          text.substr(eq + 1) == "hard" ? OverrunPolicy::kHard : OverrunPolicy::kSoft;
-    }
     // Acks come from the ends of the step's causal chain (docs/lockstep.md): the plant (its ack of
     // k follows u_k and delta_k) and the recorder; without a plant in the barrier, from everyone.
     for (const auto& name : options.required) {
@@ -143,9 +132,10 @@ class ClockMaster {
     set_state(hil::STATE_RUNNING, "");
     start_ns_ = monotonic_ns();
     if (realtime_) {
-      log_->info("real-time mode: tick k at t0 + k x {} ns; overrun policy: {}; free-running: {}",
-                 dt_ns_, describe_policies(),
-                 options_.free_running.empty() ? "none" : join(options_.free_running));
+      log_->info(
+          "real-time mode: tick k at t0 + k x {} ns; overrun policy: {}; free-running: {}", dt_ns_,
+          describe_policies(),
+          options_.realtime.free_running.empty() ? "none" : join(options_.realtime.free_running));
       ticker_ = std::thread([this] { run_ticker(); });
       {
         std::lock_guard<std::mutex> lock(step_mutex_);
@@ -174,7 +164,7 @@ class ClockMaster {
     config.dt_ns(dt_ns_);
     config.steps(steps_);
     config.mode(realtime_ ? hil::CLOCK_MODE_REALTIME : hil::CLOCK_MODE_LOCKSTEP);
-    for (const auto& name : options_.free_running) config.free_running().push_back(name);
+    for (const auto& name : options_.realtime.free_running) config.free_running().push_back(name);
     config.real_time_factor(options_.rtf);
     for (const auto& name : options_.required) config.required().push_back(name);
     for (const auto& name : acknowledging_) config.acknowledging().push_back(name);
@@ -284,8 +274,7 @@ class ClockMaster {
   // (docs/realtime.md): controller, actuator, plant; with a free-running actuator the plant
   // publishes state k on tick k before the controller computes u_k. The recorder comes last.
   std::vector<std::size_t> causal_chain() const {
-    const bool rig_actuator = std::find(options_.free_running.begin(), options_.free_running.end(),
-                                        names::kActuator) != options_.free_running.end();
+    const bool rig_actuator = options_.realtime.is_free_running(names::kActuator);
     const std::vector<std::string> order =
         rig_actuator ? std::vector<std::string>{names::kPlant, names::kController, names::kRecorder}
                      : std::vector<std::string>{names::kController, names::kActuator, names::kPlant,
@@ -319,8 +308,7 @@ class ClockMaster {
       ++overruns_[who];
       ++total_overruns_;
     }
-    const auto policy = policy_.count(name) != 0u ? policy_.at(name) : OverrunPolicy::kSoft;
-    if (policy == OverrunPolicy::kHard) {
+    if (options_.realtime.hard(name)) {
       abort_reason_ = name + " overran step " + std::to_string(step - 1) +
                       " (overrun policy hard): not finished when tick " + std::to_string(step) +
                       " was due (" + std::to_string(dt_ns_ / 1000) + " us per step)";
@@ -336,12 +324,13 @@ class ClockMaster {
   // Sleeps until the deadline; with --spin-us, sleeps until spin_us before it and spins the rest
   // (a timer wake-up is late by the machine's scheduling latency, tens of us on a VM).
   void sleep_until_ns(std::int64_t deadline_ns) const {
-    const std::int64_t wake_ns = deadline_ns - static_cast<std::int64_t>(options_.spin_us) * 1000;
+    const std::int64_t wake_ns =
+        deadline_ns - static_cast<std::int64_t>(options_.realtime.spin_us) * 1000;
     timespec ts{static_cast<time_t>(wake_ns / 1'000'000'000),
                 static_cast<long>(wake_ns % 1'000'000'000)};
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
-    while (options_.spin_us > 0 && monotonic_ns() < deadline_ns) {
+    while (options_.realtime.spin_us > 0 && monotonic_ns() < deadline_ns) {
     }
   }
 
@@ -350,18 +339,18 @@ class ClockMaster {
   void run_ticker() {
     // The kernel may defer a timer by the thread's slack (50 us by default): ask for 1 ns.
     prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-    if (options_.rt_priority > 0) {
+    if (options_.realtime.rt_priority > 0) {
       if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
         log_->warn("--rt-priority: mlockall refused ({}); page faults may add jitter",
                    std::strerror(errno));
       }
       sched_param param{};
-      param.sched_priority = options_.rt_priority;
+      param.sched_priority = options_.realtime.rt_priority;
       if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param); error != 0) {
         log_->warn("--rt-priority {}: SCHED_FIFO refused ({}); the ticker runs at normal priority",
-                   options_.rt_priority, std::strerror(error));
+                   options_.realtime.rt_priority, std::strerror(error));
       } else {
-        log_->info("ticker thread: SCHED_FIFO priority {}", options_.rt_priority);
+        log_->info("ticker thread: SCHED_FIFO priority {}", options_.realtime.rt_priority);
       }
     }
     std::int64_t t0 = monotonic_ns() + 1'000'000;  // 1 ms for the first deadline to be in time
@@ -407,9 +396,8 @@ class ClockMaster {
   std::string describe_policies() const {
     std::string out;
     for (const auto& name : options_.required) {
-      const auto it = policy_.find(name);
-      out += (out.empty() ? "" : ", ") + name + "=" +
-             (it != policy_.end() && it->second == OverrunPolicy::kHard ? "hard" : "soft");
+      out +=
+          (out.empty() ? "" : ", ") + name + "=" + (options_.realtime.hard(name) ? "hard" : "soft");
     }
     return out;
   }
@@ -678,7 +666,6 @@ class ClockMaster {
 
   // Real-time mode.
   bool realtime_ = false;
-  std::map<std::string, OverrunPolicy> policy_;
   std::vector<std::int64_t> last_acked_;  // per participant; -1 none (step_mutex_)
   std::int64_t completed_ = -1;           // last step finished by all (step_mutex_)
   std::vector<std::size_t> chain_;
@@ -698,40 +685,7 @@ int main(int argc, char** argv) {
   CLI::App app{"hil-clock: the clock master of a distributed run (lockstep or real time)"};
   ClockOptions options;
   add_node_options(app, options.node);
-  app.add_option("--mode", options.mode,
-                 "lockstep: tick k after every ack of k-1; realtime: tick k at t0 + k dt of the "
-                 "wall clock, whatever the acks (docs/realtime.md)")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))
-      ->capture_default_str();
-  app.add_option("--overrun", options.overrun_policies,
-                 "real-time mode: NAME=soft (count it, go on; the default) or NAME=hard (abort the "
-                 "run naming it), repeatable")
-      ->check([](const std::string& text) -> std::string {
-        const auto eq = text.find('=');
-        const std::string name = text.substr(0, eq);
-        if (eq == std::string::npos ||
-            (text.substr(eq + 1) != "soft" && text.substr(eq + 1) != "hard")) {
-          return "expected NAME=soft or NAME=hard, got '" + text + "'";
-        }
-        if (name != names::kPlant && name != names::kActuator && name != names::kController &&
-            name != names::kRecorder) {
-          return "unknown participant '" + name + "' (plant, actuator, controller or recorder)";
-        }
-        return "";
-      });
-  app.add_option("--free-running", options.free_running,
-                 "real-time mode: this participant is a rig outside the barrier on its own wall "
-                 "clock; its consumers use its latest sample (repeatable)")
-      ->check(CLI::IsMember({names::kPlant, names::kActuator, names::kController}));
-  app.add_option("--rt-priority", options.rt_priority,
-                 "real-time mode: SCHED_FIFO priority of the ticker thread (0 = normal scheduling)")
-      ->check(CLI::Range(0, 99))
-      ->capture_default_str();
-  app.add_option("--spin-us", options.spin_us,
-                 "real-time mode: the ticker sleeps until this long before each deadline and spins "
-                 "the rest (less jitter for a core's share of CPU; 0 = sleep only)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
+  add_realtime_options(app, options.realtime);
   app.add_option("--rtf", options.rtf, "real-time factor: 0 = as fast as possible, 1 = real time")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
@@ -758,23 +712,17 @@ int main(int argc, char** argv) {
   std::sort(options.required.begin(), options.required.end());
   options.required.erase(std::unique(options.required.begin(), options.required.end()),
                          options.required.end());
-  if (!options.free_running.empty() && options.mode != "realtime") {
-    log->error(
-        "--free-running needs --mode realtime: a rig on its own wall clock cannot be "
-        "stepped in virtual time");
+  if (const std::string error = check_realtime_options(options.realtime, options.rtf > 0);
+      !error.empty()) {
+    log->error("{}", error);
     return kExitUsage;
   }
-  for (const auto& rig : options.free_running) {
+  for (const auto& rig : options.realtime.free_running) {
     options.required.erase(std::remove(options.required.begin(), options.required.end(), rig),
                            options.required.end());
   }
   if (options.required.empty()) {
     log->error("no participant left in the barrier (--required minus --free-running)");
-    return kExitUsage;
-  }
-  if (options.mode == "realtime" && options.rtf > 0) {
-    log->error(
-        "--rtf paces lockstep mode; real-time mode runs at the wall clock (leave --rtf out)");
     return kExitUsage;
   }
   Shutdown::install();

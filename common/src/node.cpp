@@ -3,6 +3,7 @@
 #include <sys/prctl.h>
 #include <time.h>
 #include <unistd.h>
+#include <algorithm>
 #include <cerrno>
 #include <map>
 #include <sstream>
@@ -85,6 +86,77 @@ hil::TimingSummary to_idl(const TimingStats& stats) {
   out.p99_ns(stats.p99_ns);
   out.max_ns(stats.max_ns);
   for (std::size_t i = 0; i < kCoarseBins; ++i) out.histogram()[i] = stats.coarse[i];
+  return out;
+}
+
+bool RealtimeOptions::is_free_running(const std::string& participant) const {
+  return std::find(free_running.begin(), free_running.end(), participant) != free_running.end();
+}
+
+bool RealtimeOptions::hard(const std::string& participant) const {
+  bool hard = false;
+  for (const auto& text : overrun_policies) {  // the last one given for a participant counts
+    if (text.rfind(participant + "=", 0) == 0) hard = text.substr(participant.size() + 1) == "hard";
+  }
+  return hard;
+}
+
+void add_realtime_options(CLI::App& app, RealtimeOptions& options) {
+  app.add_option("--mode", options.mode,
+                 "lockstep: tick k after every ack of k-1 (virtual time); realtime: tick k at "
+                 "t0 + k dt of the wall clock, overruns counted (docs/realtime.md)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  app.add_option("--overrun", options.overrun_policies,
+                 "real-time mode: NAME=soft (counted, the run goes on; the default) or NAME=hard "
+                 "(the run aborts naming it), repeatable")
+      ->check([](const std::string& text) -> std::string {
+        const auto eq = text.find('=');
+        const std::string name = text.substr(0, eq);
+        if (eq == std::string::npos ||
+            (text.substr(eq + 1) != "soft" && text.substr(eq + 1) != "hard")) {
+          return "expected NAME=soft or NAME=hard, got '" + text + "'";
+        }
+        if (name != names::kPlant && name != names::kActuator && name != names::kController &&
+            name != names::kRecorder) {
+          return "unknown participant '" + name + "' (plant, actuator, controller or recorder)";
+        }
+        return "";
+      });
+  app.add_option("--free-running", options.free_running,
+                 "real-time mode: this participant is a rig outside the barrier on its own wall "
+                 "clock; its consumers use its latest sample (repeatable)")
+      ->check(CLI::IsMember({names::kPlant, names::kActuator, names::kController}));
+  app.add_option("--rt-priority", options.rt_priority,
+                 "real-time mode: SCHED_FIFO priority of the clock's ticker (0 = normal)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  app.add_option("--spin-us", options.spin_us,
+                 "real-time mode: the clock's ticker sleeps until this long before each deadline "
+                 "and spins the rest (0 = sleep only)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+}
+
+std::string check_realtime_options(const RealtimeOptions& options, bool rtf_given) {
+  if (!options.free_running.empty() && !options.realtime()) {
+    return "--free-running needs --mode realtime (a rig on its own wall clock cannot be stepped "
+           "in virtual time)";
+  }
+  if (options.realtime() && rtf_given) {
+    return "--rtf paces lockstep mode; --mode realtime runs at the wall clock (leave --rtf out)";
+  }
+  return "";
+}
+
+std::vector<std::string> realtime_arguments(const RealtimeOptions& options) {
+  std::vector<std::string> out = {"--mode", options.mode};
+  for (const auto& policy : options.overrun_policies) out.insert(out.end(), {"--overrun", policy});
+  for (const auto& rig : options.free_running) out.insert(out.end(), {"--free-running", rig});
+  if (options.rt_priority > 0) {
+    out.insert(out.end(), {"--rt-priority", std::to_string(options.rt_priority)});
+  }
+  if (options.spin_us > 0) out.insert(out.end(), {"--spin-us", std::to_string(options.spin_us)});
   return out;
 }
 

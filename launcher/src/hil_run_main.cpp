@@ -51,11 +51,7 @@ struct Options {
   std::vector<std::string> overrides;
   double rtf = 0.0;
   bool rtf_given = false;
-  std::string mode = "lockstep";
-  std::vector<std::string> overrun_policies;
-  std::vector<std::string> free_running;
-  int rt_priority = 0;
-  int spin_us = 0;
+  common::RealtimeOptions realtime;
   int domain = -1;
   bool no_figures = false;
   bool quiet = false;
@@ -92,12 +88,11 @@ nlohmann::json realtime_metrics(const std::map<std::string, launcher::PeerStatus
                            common::names::kController, common::names::kRecorder}) {
     policy[name] = "soft";
   }
-  for (const auto& text : opt.overrun_policies) {
-    const auto eq = text.find('=');
-    if (eq != std::string::npos) policy[text.substr(0, eq)] = text.substr(eq + 1);
+  for (auto& [name, value] : policy.items()) {
+    if (opt.realtime.hard(name)) value = "hard";
   }
   out["overrun_policy"] = policy;
-  out["free_running"] = opt.free_running;
+  out["free_running"] = opt.realtime.free_running;
   nlohmann::json overruns = nlohmann::json::object();
   const auto clock = peers.find(common::names::kClock);
   if (clock != peers.end()) {
@@ -271,28 +266,7 @@ int main(int argc, char** argv) {
       app.add_option("--rtf", opt.rtf,
                      "real-time factor of the lockstep clock (0 = as fast as possible)")
           ->check(CLI::Range(0.0, 1000.0));
-  app.add_option("--mode", opt.mode,
-                 "lockstep (virtual time) or realtime (ticks on the wall clock at dt, overruns "
-                 "counted; docs/realtime.md)")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))
-      ->capture_default_str();
-  app.add_option("--overrun", opt.overrun_policies,
-                 "real-time mode: NAME=soft (counted, the default) or NAME=hard (the run aborts "
-                 "naming it), repeatable");
-  app.add_option("--free-running", opt.free_running,
-                 "real-time mode: run this participant as a rig outside the barrier, on its own "
-                 "wall clock (repeatable; with --external, the rig is yours)")
-      ->check(CLI::IsMember(
-          {common::names::kPlant, common::names::kActuator, common::names::kController}));
-  app.add_option("--rt-priority", opt.rt_priority,
-                 "real-time mode: SCHED_FIFO priority of the clock's ticker (0 = normal)")
-      ->check(CLI::Range(0, 99))
-      ->capture_default_str();
-  app.add_option("--spin-us", opt.spin_us,
-                 "real-time mode: the clock's ticker spins this long before each deadline (0 = "
-                 "sleep only)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
+  common::add_realtime_options(app, opt.realtime);
   app.add_option("--domain", opt.domain, "DDS domain id (default: a free one picked for this run)")
       ->check(CLI::Range(0, 232));
   app.add_flag("--no-figures", opt.no_figures, "skip the gnuplot figures");
@@ -324,15 +298,9 @@ int main(int argc, char** argv) {
                "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
   if (const int status = common::parse_command_line(app, argc, argv); status >= 0) return status;
   opt.rtf_given = rtf_option->count() > 0;
-  if (!opt.free_running.empty() && opt.mode != "realtime") {
-    std::fprintf(stderr,
-                 "hil-run: --free-running needs --mode realtime (a rig on its own wall clock "
-                 "cannot be stepped in virtual time)\n");
-    return common::kExitUsage;
-  }
-  if (opt.mode == "realtime" && opt.rtf_given) {
-    std::fprintf(stderr,
-                 "hil-run: --rtf paces lockstep mode; --mode realtime runs at the wall clock\n");
+  if (const std::string error = common::check_realtime_options(opt.realtime, opt.rtf_given);
+      !error.empty()) {
+    std::fprintf(stderr, "hil-run: %s\n", error.c_str());
     return common::kExitUsage;
   }
   if (opt.scenario_path.empty()) opt.scenario_path = default_scenario();
@@ -414,8 +382,7 @@ int main(int argc, char** argv) {
     std::string required;
     for (const char* name : {common::names::kPlant, common::names::kActuator,
                              common::names::kController, common::names::kRecorder}) {
-      if (std::find(opt.free_running.begin(), opt.free_running.end(), name) !=
-          opt.free_running.end()) {
+      if (opt.realtime.is_free_running(name)) {
         continue;  // a rig is outside the barrier
       }
       required += (required.empty() ? "" : ",") + std::string(name);
@@ -423,21 +390,10 @@ int main(int argc, char** argv) {
     std::vector<std::string> clock_args = {
         "--wait-timeout-s", format_number(opt.wait_timeout_s, true),
         "--step-timeout-s", format_number(opt.step_timeout_s, true),
-        "--required",       required,
-        "--mode",           opt.mode};
+        "--required",       required};
     if (opt.rtf_given) clock_args.insert(clock_args.end(), {"--rtf", format_number(opt.rtf, true)});
-    for (const auto& policy : opt.overrun_policies) {
-      clock_args.insert(clock_args.end(), {"--overrun", policy});
-    }
-    for (const auto& rig : opt.free_running) {
-      clock_args.insert(clock_args.end(), {"--free-running", rig});
-    }
-    if (opt.rt_priority > 0) {
-      clock_args.insert(clock_args.end(), {"--rt-priority", std::to_string(opt.rt_priority)});
-    }
-    if (opt.spin_us > 0) {
-      clock_args.insert(clock_args.end(), {"--spin-us", std::to_string(opt.spin_us)});
-    }
+    const auto realtime_args = common::realtime_arguments(opt.realtime);
+    clock_args.insert(clock_args.end(), realtime_args.begin(), realtime_args.end());
     children.push_back(make_child(common::names::kClock, clock_args));
   }
   for (const char* name : kNodeNames) {
@@ -540,7 +496,7 @@ int main(int argc, char** argv) {
   const double dt_s = static_cast<double>(scenario.dt_ns()) * 1e-9;
   const double run_budget_s =
       static_cast<double>(scenario.steps()) * (0.005 + (opt.rtf > 0 ? dt_s / opt.rtf * 1.5 : 0.0) +
-                                               (opt.mode == "realtime" ? dt_s * 1.5 : 0.0));
+                                               (opt.realtime.realtime() ? dt_s * 1.5 : 0.0));
   std::int64_t overall_deadline_ns =
       launcher_start_ns +
       static_cast<std::int64_t>((opt.wait_timeout_s + 30.0 + run_budget_s) * 1e9);
@@ -756,8 +712,11 @@ int main(int argc, char** argv) {
                               : common::MetricsAccumulator(scenario).finish(0, false, end_reason);
   const std::uint64_t steps_done = recorder ? recorder->steps_recorded() : 0;
   m["mode"] = "distributed";
-  m["clock_mode"] = opt.mode;
-  if (opt.mode == "realtime") m["realtime"] = realtime_metrics(peers, opt);
+  m["clock_mode"] = opt.realtime.mode;
+  if (opt.realtime.realtime()) {
+    m["realtime"] = realtime_metrics(peers, opt);
+    m["overruns"] = m["realtime"]["overruns"]["total"];
+  }
   m["steps_per_s"] = wall_time_s > 0 ? nlohmann::json(static_cast<double>(steps_done) / wall_time_s)
                                      : nlohmann::json(nullptr);
   m["startup_s"] = tick0 != 0

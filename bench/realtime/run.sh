@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Real-time benchmark (issue 5): Example 9 for 60 s at 1 kHz with `hil-run --mode realtime`, in two
+# configurations of the clock's ticker: plain (sleep to each deadline) and SCHED_FIFO + spin.
+# Reports overruns, tick jitter and state-to-delta latency (p50 / p99 / max), and, as the reference
+# measured in the same run on the same machine, the lateness of a bare periodic thread
+# (hil-bench-timer) with the same ticker settings; the ratio jitter p99 / reference p99 says how much
+# the clock adds to the machine's floor. Runs inside `unshare -n` (loopback only).
+#   bash bench/realtime/run.sh [DURATION_S]        (default 60; results: docs/benchmarks.md)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/../.." && pwd)
+bin="$here/build/bin"
+duration=${1:-60}
+out=$(mktemp -d "${TMPDIR:-/tmp}/hil-rt-bench.XXXXXX")
+trap 'rm -rf "$out"' EXIT
+[ -x "$bin/hil-run" ] && [ -x "$bin/hil-bench-timer" ] || {
+  echo "build first: cmake --preset release && cmake --build --preset release" >&2
+  exit 2
+}
+echo "real-time benchmark: ${duration} s of Example 9 at 1 kHz; $(nproc) cores; load $(cut -d' ' -f1-3 /proc/loadavg)"
+run() {  # run LABEL [hil-run / ticker args...]
+  local label=$1
+  shift
+  local ticker=("$@")
+  local ref
+  ref=$("$bin/hil-bench-timer" --duration-s "$duration" "${ticker[@]}")
+  unshare -n bash -c 'ip link set lo up; exec "$@"' bash "$bin/hil-run" \
+    "$here/scenarios/example9-deadzone.toml" --mode realtime "${ticker[@]}" \
+    --set "run.duration_s=$duration" --set "run.eval_end_s=$duration" \
+    --out "$out/$label" --no-figures --quiet >"$out/$label.out" 2>&1 || {
+    echo "$label: hil-run failed: $(tail -n 5 "$out/$label.out")" >&2
+    return 1
+  }
+  jq -r --arg label "$label" --argjson ref "$ref" '
+    .realtime as $r |
+    def us(x): (x / 1000 | floor | tostring);
+    "\($label): \(.steps) steps, \($r.overruns.total) overruns (" +
+      ([$r.overruns | to_entries[] | select(.key != "total") | "\(.key) \(.value)"] | join(", ")) + ")\n" +
+    "  tick jitter      p50 \(us($r.tick_jitter_ns.p50)) us  p99 \(us($r.tick_jitter_ns.p99)) us  max \(us($r.tick_jitter_ns.max)) us\n" +
+    "  reference timer  p50 \(us($ref.p50)) us  p99 \(us($ref.p99)) us  max \(us($ref.max)) us" +
+      "   (jitter p99 / reference p99 = \(if $ref.p99 > 0 then ($r.tick_jitter_ns.p99 / $ref.p99 * 100 | floor) / 100 else "n/a" end))\n" +
+    "  state-to-delta   p50 \(us($r.state_to_delta_ns.p50)) us  p99 \(us($r.state_to_delta_ns.p99)) us  max \(us($r.state_to_delta_ns.max)) us\n" +
+    "  tracking RMS \(.tracking_rms_deg) deg; wall \(.wall_time_s) s"' "$out/$label/metrics.json"
+}
+run plain
+run fifo-spin --rt-priority 50 --spin-us 200
