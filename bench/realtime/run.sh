@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Real-time benchmark (issue 5): Example 9 for 60 s at 1 kHz with `hil-run --mode realtime`, in two
+# Real-time benchmark (issue 5): Example 9 for 60 s at 1 kHz (metrics window [1 s, end]) with `hil-run --mode realtime`, in two
 # configurations of the clock's ticker: plain (sleep to each deadline) and SCHED_FIFO + spin.
 # Reports overruns, tick jitter and state-to-delta latency (p50 / p99 / max), and, as the reference
 # measured in the same run on the same machine, the lateness of a bare periodic thread
@@ -25,15 +25,15 @@ run() {  # run LABEL [hil-run / ticker args...]
   ref=$("$bin/hil-bench-timer" --duration-s "$duration" "${ticker[@]}")
   unshare -n bash -c 'ip link set lo up; exec "$@"' bash "$bin/hil-run" \
     "$here/scenarios/example9-deadzone.toml" --mode realtime "${ticker[@]}" \
-    --set "run.duration_s=$duration" --set "run.eval_end_s=$duration" \
+    --set "run.duration_s=$duration" --set "run.eval_start_s=1" --set "run.eval_end_s=$duration" \
     --out "$out/$label" --no-figures --quiet >"$out/$label.out" 2>&1 || {
     echo "$label: hil-run failed: $(tail -n 5 "$out/$label.out")" >&2
     return 1
   }
-  jq -r --arg label "$label" --argjson ref "$ref" '
+  jq -r --arg cfg "$label" --argjson ref "$ref" '
     .realtime as $r |
     def us(x): (x / 1000 | floor | tostring);
-    "\($label): \(.steps) steps, \($r.overruns.total) overruns (" +
+    "\($cfg): \(.steps) steps, \($r.overruns.total) overruns (" +
       ([$r.overruns | to_entries[] | select(.key != "total") | "\(.key) \(.value)"] | join(", ")) + ")\n" +
     "  tick jitter      p50 \(us($r.tick_jitter_ns.p50)) us  p99 \(us($r.tick_jitter_ns.p99)) us  max \(us($r.tick_jitter_ns.max)) us\n" +
     "  reference timer  p50 \(us($ref.p50)) us  p99 \(us($ref.p99)) us  max \(us($ref.max)) us" +

@@ -1,5 +1,9 @@
-#include <mutex>
 #include "hil/common/process.hpp"
+
+#include <execinfo.h>
+#include <unistd.h>
+
+#include <mutex>
 
 #include <atomic>
 #include <csignal>
@@ -100,6 +104,21 @@ extern "C" void on_shutdown_signal(int signal_number) {
 }
 }  // namespace
 
+namespace {
+// A crash (abort, segfault) writes its backtrace to stderr before the default action (core, exit
+// 128 + signal): a rare crash seen once in CI leaves something to read. Frames are printed as
+// binary(+offset), for addr2line -e binary offset.
+extern "C" void on_crash_signal(int signal_number) {
+  static const char header[] = "\n*** fatal signal: backtrace ***\n";
+  (void)!::write(STDERR_FILENO, header, sizeof header - 1);
+  void* frames[64];
+  const int count = ::backtrace(frames, 64);
+  ::backtrace_symbols_fd(frames, count, STDERR_FILENO);
+  ::signal(signal_number, SIG_DFL);
+  ::raise(signal_number);
+}
+}  // namespace
+
 void Shutdown::install() {
   struct sigaction action {};
   action.sa_handler = on_shutdown_signal;
@@ -107,6 +126,15 @@ void Shutdown::install() {
   action.sa_flags = 0;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  void* warm_up[1];
+  ::backtrace(warm_up, 1);  // loads libgcc now: backtrace() must not allocate inside the handler
+  struct sigaction crash {};
+  crash.sa_handler = on_crash_signal;
+  sigemptyset(&crash.sa_mask);
+  crash.sa_flags = SA_RESETHAND;
+  for (const int signal_number : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) {
+    sigaction(signal_number, &crash, nullptr);
+  }
 }
 
 bool Shutdown::requested() {
