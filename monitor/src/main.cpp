@@ -1,0 +1,369 @@
+// hil-monitor: see the testbench's topics live (docs/monitor.md). A read-only participant: it
+// never writes, and it is not in the barrier, so it never slows a run (a slow monitor loses its
+// own samples, not the loop's).
+//   hil-monitor list [--wait-s S]            participants (from their status) and topics
+//   (discovery) hil-monitor echo TOPIC [--count N]       samples as text with units hil-monitor hz
+//   TOPIC [--duration-s S]    rate and inter-arrival jitter, once a second
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+
+#include "hil/ActuatorCommandPubSubTypes.h"
+#include "hil/ActuatorOutputPubSubTypes.h"
+#include "hil/ClockTickPubSubTypes.h"
+#include "hil/ControllerDiagnosticsPubSubTypes.h"
+#include "hil/ParticipantStatusPubSubTypes.h"
+#include "hil/PlantStatePubSubTypes.h"
+#include "hil/ReferencePubSubTypes.h"
+#include "hil/RunConfigPubSubTypes.h"
+#include "hil/StepAckPubSubTypes.h"
+#include "hil/common/dds/participant.hpp"
+#include "hil/common/dds/transport.hpp"
+#include "hil/common/node.hpp"
+#include "hil/monitor/format.hpp"
+
+namespace {
+
+using namespace hil::common;
+namespace hdds = hil::common::dds;
+namespace fdds = eprosima::fastdds::dds;
+
+// One sample as text, with its arrival time (monotonic ns).
+using OnSample = std::function<void(const std::string& text, std::int64_t arrival_ns)>;
+using Subscribe = std::function<std::shared_ptr<void>(hdds::Participant&, const OnSample&)>;
+
+template <class T, class PubSubType>
+Subscribe subscriber(const char* topic, hdds::QosPreset qos) {
+  return [topic, qos](hdds::Participant& participant, const OnSample& on_sample) {
+    return std::make_shared<hdds::Reader<T, PubSubType>>(participant.make_reader<T, PubSubType>(
+        topic, qos, [on_sample](const T& sample, const hdds::SampleInfo&) {
+          on_sample(hil::monitor::format(sample), monotonic_ns());
+        }));
+  };
+}
+
+// Best effort: a reliable writer waits (up to max_blocking_time, per write) for the slowest
+// reliable reader once its keep-last history is full, so a reliable monitor that stops
+// acknowledging can stall the loop (seen: the plant blocked after 256 samples to a monitor). A
+// best-effort reader is never waited for; the monitor may lose a sample, the loop never does.
+hdds::QosPreset watch_qos(hdds::QosPreset preset) {
+  preset.reliable = false;
+  return preset;
+}
+
+struct TopicEntry {
+  const char* type;
+  Subscribe subscribe;
+};
+
+// The contract's topics (docs/topics.md). Readers ask for what the writers offer.
+const std::map<std::string, TopicEntry>& known_topics() {
+  static const std::map<std::string, TopicEntry> table = {
+      {topics::kPlantState,
+       {"hil::PlantState",
+        subscriber<hil::PlantState, hil::PlantStatePubSubType>(
+            topics::kPlantState, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kActuatorCommand,
+       {"hil::ActuatorCommand",
+        subscriber<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
+            topics::kActuatorCommand, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kActuatorOutput,
+       {"hil::ActuatorOutput",
+        subscriber<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
+            topics::kActuatorOutput, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kReference,
+       {"hil::Reference",
+        subscriber<hil::Reference, hil::ReferencePubSubType>(
+            topics::kReference, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kDiagnostics,
+       {"hil::ControllerDiagnostics",
+        subscriber<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
+            topics::kDiagnostics, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kTick,
+       {"hil::ClockTick", subscriber<hil::ClockTick, hil::ClockTickPubSubType>(
+                              topics::kTick, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kControl,
+       {"hil::ClockTick", subscriber<hil::ClockTick, hil::ClockTickPubSubType>(
+                              topics::kControl, watch_qos(hdds::per_step_qos(64)))}},
+      {topics::kAck,
+       {"hil::StepAck", subscriber<hil::StepAck, hil::StepAckPubSubType>(
+                            topics::kAck, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+      {topics::kStatus,
+       {"hil::ParticipantStatus",
+        subscriber<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+            topics::kStatus, watch_qos(hdds::status_qos(64)))}},
+      {topics::kRunConfig,
+       {"hil::RunConfig", subscriber<hil::RunConfig, hil::RunConfigPubSubType>(
+                              topics::kRunConfig, hdds::durable_qos())}},
+  };
+  return table;
+}
+
+std::string known_list() {
+  std::string out;
+  for (const auto& [name, entry] : known_topics()) out += (out.empty() ? "" : ", ") + name;
+  return out;
+}
+
+const TopicEntry* find_topic(const std::string& topic) {
+  const auto it = known_topics().find(topic);
+  if (it == known_topics().end()) {
+    std::fprintf(stderr, "hil-monitor: unknown topic '%s' (known: %s)\n", topic.c_str(),
+                 known_list().c_str());
+    return nullptr;
+  }
+  return &it->second;
+}
+
+// The monitor never uses data-sharing: a data-sharing reader that joins and leaves a running loop
+// once left the plant's other readers without state k (the run stalled at its step timeout); over
+// the shared-memory transport a monitor's coming and going is only another reader's.
+std::unique_ptr<hdds::Participant> make_participant(const NodeOptions& options) {
+  hdds::TransportOptions transport = hdds::transport_from(options.common, options.transport_extras);
+  transport.data_sharing = false;
+  return std::make_unique<hdds::Participant>(transport, options.common.domain_id, "monitor");
+}
+
+bool sleep_interruptible(std::chrono::milliseconds total) {
+  const auto end = std::chrono::steady_clock::now() + total;
+  while (std::chrono::steady_clock::now() < end) {
+    if (Shutdown::requested()) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+int run_echo(const NodeOptions& options, const std::string& topic, std::uint64_t count,
+             double timeout_s) {
+  const TopicEntry* entry = find_topic(topic);
+  if (entry == nullptr) return kExitUsage;
+  auto participant = make_participant(options);
+  std::mutex mutex;
+  std::uint64_t printed = 0;
+  auto reader = entry->subscribe(*participant, [&](const std::string& text, std::int64_t) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (count != 0 && printed >= count) return;
+    std::printf("%s: %s\n", topic.c_str(), text.c_str());
+    std::fflush(stdout);
+    ++printed;
+  });
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  while (!Shutdown::requested()) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (count != 0 && printed >= count) break;
+    }
+    if (timeout_s > 0 && std::chrono::steady_clock::now() >= deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  reader.reset();
+  participant.reset();
+  if (printed == 0) {
+    std::fprintf(stderr, "hil-monitor: no sample on %s within %g s (domain %d)\n", topic.c_str(),
+                 timeout_s, options.common.domain_id);
+    return kExitFailure;
+  }
+  return Shutdown::requested() ? kExitInterrupted : kExitOk;
+}
+
+int run_hz(const NodeOptions& options, const std::string& topic, double duration_s,
+           double window_s) {
+  const TopicEntry* entry = find_topic(topic);
+  if (entry == nullptr) return kExitUsage;
+  auto participant = make_participant(options);
+  std::mutex mutex;
+  std::vector<std::int64_t> arrivals;  // of the current window
+  std::uint64_t total = 0;
+  auto reader = entry->subscribe(*participant, [&](const std::string&, std::int64_t arrival_ns) {
+    std::lock_guard<std::mutex> lock(mutex);
+    arrivals.push_back(arrival_ns);
+    ++total;
+  });
+  const auto start = std::chrono::steady_clock::now();
+  while (!Shutdown::requested()) {
+    if (!sleep_interruptible(std::chrono::milliseconds(static_cast<long>(window_s * 1000)))) break;
+    std::vector<std::int64_t> window;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      window.swap(arrivals);
+    }
+    if (window.size() < 2) {
+      std::printf("%s: %zu sample(s) in %.1f s\n", topic.c_str(), window.size(), window_s);
+    } else {
+      double sum = 0, sum2 = 0, lo = 1e300, hi = 0;
+      for (std::size_t i = 1; i < window.size(); ++i) {
+        const double gap = static_cast<double>(window[i] - window[i - 1]) * 1e-6;  // ms
+        sum += gap;
+        sum2 += gap * gap;
+        lo = std::min(lo, gap);
+        hi = std::max(hi, gap);
+      }
+      const double n = static_cast<double>(window.size() - 1);
+      const double mean = sum / n;
+      const double sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+      std::printf(
+          "%s: %.1f Hz  inter-arrival mean %.3f ms  std %.3f ms  min %.3f ms  max %.3f ms  (%zu "
+          "samples)\n",
+          topic.c_str(), static_cast<double>(window.size()) / window_s, mean, sd, lo, hi,
+          window.size());
+    }
+    std::fflush(stdout);
+    if (duration_s > 0 &&
+        std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) {
+      break;
+    }
+  }
+  reader.reset();
+  participant.reset();
+  if (total == 0) {
+    std::fprintf(stderr, "hil-monitor: no sample on %s (domain %d)\n", topic.c_str(),
+                 options.common.domain_id);
+    return kExitFailure;
+  }
+  return Shutdown::requested() ? kExitInterrupted : kExitOk;
+}
+
+// Topics and their endpoints, from Fast DDS's discovery.
+class DiscoveryListener : public fdds::DomainParticipantListener {
+ public:
+  struct Counts {
+    std::string type;
+    std::set<std::string> writers, readers;
+  };
+  void on_publisher_discovery(fdds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    update(info.info.topicName().to_string(), info.info.typeName().to_string(),
+           guid(info.info.guid()), true,
+           info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER);
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    update(info.info.topicName().to_string(), info.info.typeName().to_string(),
+           guid(info.info.guid()), false,
+           info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER);
+  }
+  std::map<std::string, Counts> topics() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return topics_;
+  }
+
+ private:
+  static std::string guid(const eprosima::fastrtps::rtps::GUID_t& g) {
+    std::ostringstream out;
+    out << g;
+    return out.str();
+  }
+  void update(const std::string& topic, const std::string& type, const std::string& id, bool writer,
+              bool discovered) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Counts& c = topics_[topic];
+    c.type = type;
+    auto& set = writer ? c.writers : c.readers;
+    if (discovered) {
+      set.insert(id);
+    } else {
+      set.erase(id);
+    }
+  }
+  mutable std::mutex mutex_;
+  std::map<std::string, Counts> topics_;
+};
+
+int run_list(const NodeOptions& options, double wait_s) {
+  auto participant = make_participant(options);
+  DiscoveryListener discovery;
+  participant->native()->set_listener(&discovery, fdds::StatusMask::none());
+  std::mutex mutex;
+  std::map<std::string, hil::ParticipantStatus> status;
+  auto status_reader =
+      participant->make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+          topics::kStatus, hdds::status_qos(64),
+          [&](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
+            std::lock_guard<std::mutex> lock(mutex);
+            status[s.participant().to_string() + "@" + s.host().to_string() + ":" +
+                   std::to_string(s.pid())] = s;
+          });
+  sleep_interruptible(std::chrono::milliseconds(static_cast<long>(wait_s * 1000)));
+  const auto found = discovery.topics();
+  participant->native()->set_listener(nullptr);
+  std::map<std::string, hil::ParticipantStatus> seen;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    seen = status;
+  }
+  std::printf("participants (domain %d, from %s):\n", options.common.domain_id, topics::kStatus);
+  std::printf("  %-12s %-20s %8s %-9s %-13s %10s %9s\n", "name", "host", "pid", "state", "mode",
+              "last step", "overruns");
+  for (const auto& [key, s] : seen) {
+    std::printf("  %-12s %-20s %8d %-9s %-13s %10llu %9llu\n", s.participant().to_string().c_str(),
+                s.host().to_string().c_str(), s.pid(), hil::monitor::state_name(s.state()),
+                hil::monitor::mode_name(s.mode()), static_cast<unsigned long long>(s.last_step()),
+                static_cast<unsigned long long>(s.overruns()));
+  }
+  std::printf("topics (discovered):\n");
+  std::printf("  %-28s %-28s %7s %7s\n", "topic", "type", "writers", "readers");
+  for (const auto& [topic, c] : found) {
+    std::printf("  %-28s %-28s %7zu %7zu\n", topic.c_str(), c.type.c_str(), c.writers.size(),
+                c.readers.size());
+  }
+  std::fflush(stdout);
+  status_reader = {};
+  participant.reset();
+  if (seen.empty() && found.empty()) {
+    std::fprintf(stderr, "hil-monitor: nothing seen on domain %d within %g s\n",
+                 options.common.domain_id, wait_s);
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hil-monitor: the testbench's topics, live (docs/monitor.md)"};
+  NodeOptions options;
+  add_common_options(app, options.common, kAllOptions);
+  hdds::add_transport_extra_options(app, options.transport_extras);
+  app.require_subcommand(1);
+  double wait_s = 2.0, timeout_s = 10.0, duration_s = 0.0, window_s = 1.0;
+  std::uint64_t count = 0;
+  std::string topic;
+  auto* list = app.add_subcommand("list", "participants and topics, discovered live");
+  list->add_option("--wait-s", wait_s, "how long to listen before printing")
+      ->check(CLI::Range(0.1, 600.0))
+      ->capture_default_str();
+  auto* echo = app.add_subcommand("echo", "print the samples of a topic, with units");
+  echo->add_option("topic", topic, "topic name, e.g. hil/plant/state")->required();
+  echo->add_option("--count,-n", count, "stop after N samples (0 = until the timeout or ^C)");
+  echo->add_option("--timeout-s", timeout_s, "stop after this long (0 = never)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  auto* hz = app.add_subcommand("hz", "rate and inter-arrival jitter of a topic");
+  hz->add_option("topic", topic, "topic name")->required();
+  hz->add_option("--duration-s", duration_s, "stop after this long (0 = until ^C)")
+      ->check(CLI::Range(0.0, 1e6));
+  hz->add_option("--window-s", window_s, "length of each report's window")
+      ->check(CLI::Range(0.05, 600.0))
+      ->capture_default_str();
+  if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
+  Shutdown::install();
+  try {
+    if (list->parsed()) return run_list(options, wait_s);
+    if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
+    return run_hz(options, topic, duration_s, window_s);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hil-monitor: %s\n", e.what());
+    return kExitFailure;
+  }
+}

@@ -1,0 +1,7 @@
+# hil-monitor against a live run (integration: real processes over real Fast DDS).
+add_test(NAME monitor.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_cli.sh)
+set_tests_properties(monitor.cli PROPERTIES
+  LABELS integration
+  RUN_SERIAL TRUE
+  TIMEOUT 120
+  ENVIRONMENT "HIL_BIN=${CMAKE_BINARY_DIR}/bin;HIL_TEST_BIN=${CMAKE_BINARY_DIR}/tests;HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
