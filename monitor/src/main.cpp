@@ -4,6 +4,8 @@
 //   hil-monitor list [--wait-s S]            participants (from their status) and topics
 //   (discovery) hil-monitor echo TOPIC [--count N]       samples as text with units hil-monitor hz
 //   TOPIC [--duration-s S]    rate and inter-arrival jitter, once a second
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -31,6 +33,8 @@
 #include "hil/common/dds/transport.hpp"
 #include "hil/common/node.hpp"
 #include "hil/monitor/format.hpp"
+
+#include <spdlog/fmt/fmt.h>
 
 namespace {
 
@@ -280,6 +284,115 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
   std::map<std::string, Counts> topics_;
 };
 
+// The loop at a glance: the latest sample of each per-step topic, the rate, every participant's
+// state. Reads only the latest (best effort, no queue to drain), so it keeps up at any speed.
+int run_watch(const NodeOptions& options, double duration_s, double period_s, bool plain) {
+  auto participant = make_participant(options);
+  std::mutex mutex;
+  hil::PlantState state;
+  hil::ControllerDiagnostics diag;
+  hil::ActuatorOutput output;
+  bool have_state = false, have_diag = false, have_output = false;
+  std::map<std::string, hil::ParticipantStatus> peers;
+  std::int64_t dt_ns = 0;
+  const auto qos = watch_qos(hdds::per_step_qos(kRealtimeDataDepth));
+  auto r1 = participant->make_reader<hil::PlantState, hil::PlantStatePubSubType>(
+      topics::kPlantState, qos, [&](const hil::PlantState& s, const hdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        state = s;
+        have_state = true;
+      });
+  auto r2 =
+      participant->make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
+          topics::kDiagnostics, qos,
+          [&](const hil::ControllerDiagnostics& s, const hdds::SampleInfo&) {
+            std::lock_guard<std::mutex> lock(mutex);
+            diag = s;
+            have_diag = true;
+          });
+  auto r3 = participant->make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
+      topics::kActuatorOutput, qos, [&](const hil::ActuatorOutput& s, const hdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        output = s;
+        have_output = true;
+      });
+  auto r4 = participant->make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+      topics::kStatus, watch_qos(hdds::status_qos(64)),
+      [&](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        peers[s.participant().to_string()] = s;
+      });
+  auto r5 = participant->make_reader<hil::RunConfig, hil::RunConfigPubSubType>(
+      topics::kRunConfig, hdds::durable_qos(),
+      [&](const hil::RunConfig& c, const hdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        dt_ns = c.dt_ns();
+      });
+  constexpr double kDeg = 57.29577951308232;
+  const auto start = std::chrono::steady_clock::now();
+  std::uint64_t last_step = 0;
+  bool have_last = false;
+  auto last_time = start;
+  bool seen = false;
+  while (!Shutdown::requested()) {
+    if (!sleep_interruptible(std::chrono::milliseconds(static_cast<long>(period_s * 1000)))) break;
+    std::string text;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      const auto now = std::chrono::steady_clock::now();
+      const double elapsed = std::chrono::duration<double>(now - last_time).count();
+      const std::uint64_t step = have_diag ? diag.stamp().step() : 0;
+      // The rate needs a step seen at the previous refresh.
+      const double rate = have_last && elapsed > 0 && step >= last_step
+                              ? static_cast<double>(step - last_step) / elapsed
+                              : 0.0;
+      last_step = step;
+      have_last = have_diag;
+      last_time = now;
+      seen = seen || have_diag || have_state || !peers.empty();
+      const double e_deg = have_diag ? diag.e1_rad() * kDeg : 0.0;
+      text += fmt::format(
+          "step {}  t {:.3f} s  gamma_d {:+.3f} deg  gamma {:+.3f} deg  e {:+.3f} deg  u {:+.3f} "
+          "deg  "
+          "delta {:+.3f} deg  zeta {:+.3f}  N(zeta) {:+.3f}  |  {:.0f} steps/s  rtf {:.2f}",
+          step, have_diag ? static_cast<double>(diag.stamp().t_ns()) * 1e-9 : 0.0,
+          have_diag ? diag.gamma_d_rad() * kDeg : 0.0, have_state ? state.gamma_rad() * kDeg : 0.0,
+          e_deg, have_diag ? diag.u_rad() * kDeg : 0.0,
+          have_output ? output.delta_rad() * kDeg : 0.0, have_diag ? diag.zeta() : 0.0,
+          have_diag ? diag.nussbaum() : 0.0, rate,
+          dt_ns > 0 ? rate * static_cast<double>(dt_ns) * 1e-9 : 0.0);
+      std::string states;
+      for (const auto& [name, peer] : peers) {
+        states += fmt::format("{}{} {}", states.empty() ? "" : ", ", name,
+                              hil::monitor::state_name(peer.state()));
+        if (name == names::kClock) text += fmt::format("  overruns {}", peer.overruns());
+      }
+      text += "  |  " + (states.empty() ? std::string("no participant seen") : states);
+    }
+    if (plain) {
+      std::printf("watch: %s\n", text.c_str());
+    } else {
+      std::printf("\033[H\033[2J%s\n", text.c_str());  // one screen, redrawn
+    }
+    std::fflush(stdout);
+    if (duration_s > 0 &&
+        std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) {
+      break;
+    }
+  }
+  r1 = {};
+  r2 = {};
+  r3 = {};
+  r4 = {};
+  r5 = {};
+  participant.reset();
+  if (!seen) {
+    std::fprintf(stderr, "hil-monitor: nothing seen on domain %d\n", options.common.domain_id);
+    return kExitFailure;
+  }
+  return Shutdown::requested() ? kExitInterrupted : kExitOk;
+}
+
 int run_list(const NodeOptions& options, double wait_s) {
   auto participant = make_participant(options);
   DiscoveryListener discovery;
@@ -356,11 +469,21 @@ int main(int argc, char** argv) {
   hz->add_option("--window-s", window_s, "length of each report's window")
       ->check(CLI::Range(0.05, 600.0))
       ->capture_default_str();
+  double period_s = 0.5;
+  bool plain = false;
+  auto* watch = app.add_subcommand("watch", "the loop at a glance: latest values, rate, states");
+  watch->add_option("--duration-s", duration_s, "stop after this long (0 = until ^C)")
+      ->check(CLI::Range(0.0, 1e6));
+  watch->add_option("--period-s", period_s, "refresh period")
+      ->check(CLI::Range(0.05, 60.0))
+      ->capture_default_str();
+  watch->add_flag("--plain", plain, "one line per refresh instead of redrawing the screen");
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   Shutdown::install();
   try {
     if (list->parsed()) return run_list(options, wait_s);
     if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
+    if (watch->parsed()) return run_watch(options, duration_s, period_s, plain || !isatty(1));
     return run_hz(options, topic, duration_s, window_s);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hil-monitor: %s\n", e.what());

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# hil-monitor list / echo / hz against a live hil-run (a 15 s real-time Example 9, so the run lasts
+# hil-monitor list / echo / hz / watch against a live hil-run (a 15 s real-time Example 9, so the run lasts
 # long enough to watch, at a known rate of 1 kHz), and its errors: an unknown topic exits 2 naming
 # the known ones, an idle domain exits 1 naming the topic.
 source "$(dirname "$0")/../distributed/lib.sh"
@@ -35,6 +35,16 @@ done
 grep -Eq '^  hil/plant/state +hil::PlantState +1 +[2-9]' "$WORK/list.out" ||
   fail "list: hil/plant/state with 1 writer and >= 2 readers missing: $(cat "$WORK/list.out")"
 
+# watch: one line per refresh without a terminal; the step advances, the loop's values and every
+# participant's state are there.
+mon watch --duration-s 1.6 --period-s 0.4 >"$WORK/watch.out" 2>"$WORK/watch.err" ||
+  fail "watch: exit $? ($(cat "$WORK/watch.err"))"
+[ "$(grep -c '^watch: step [0-9]* .*gamma_d .* deg .* u .* deg .* delta .* zeta .* steps/s .* plant RUNNING' "$WORK/watch.out")" -ge 3 ] ||
+  fail "watch output: $(cat "$WORK/watch.out")"
+wsteps=$(sed -E 's/^watch: step ([0-9]+) .*/\1/' "$WORK/watch.out")
+[ "$(sort -n -u <<<"$wsteps" | wc -l)" -eq "$(wc -l <<<"$wsteps")" ] && sort -n -c <<<"$wsteps" ||
+  fail "watch: steps do not advance: $(tr '\n' ' ' <<<"$wsteps")"
+
 # Bad input.
 mon echo hil/no/such >/dev/null 2>"$WORK/bad.err"
 [ $? -eq 2 ] && grep -q "unknown topic 'hil/no/such' (known: " "$WORK/bad.err" || fail "unknown topic: $(cat "$WORK/bad.err")"
@@ -43,4 +53,4 @@ wait_exit "$launcher" 60
 timeout 30 "$HIL_BIN/hil-monitor" --domain "$domain" echo hil/plant/state --timeout-s 0.5 >/dev/null 2>"$WORK/idle.err"
 [ $? -eq 1 ] && grep -q "no sample on hil/plant/state within 0.5 s" "$WORK/idle.err" || fail "idle domain: $(cat "$WORK/idle.err")"
 check_no_shm_leftovers
-pass "hil-monitor: echo 5 samples (steps $steps), hz $rate Hz, list shows all 5 participants RUNNING"
+pass "hil-monitor: echo 5 samples (steps $steps), hz $rate Hz, list shows all 5 participants RUNNING, watch steps $(tr '\n' ' ' <<<"$wsteps")"
