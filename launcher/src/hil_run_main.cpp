@@ -462,6 +462,11 @@ int main(int argc, char** argv) {
   node_options.common.log_file = run_dir + "/recorder.log";
   node_options.common.scenario = scenario_file;
   node_options.transport_extras.peers = opt.peers;
+  // The recorder reads over the shared-memory transport, never data-sharing: a SIGKILLed writer
+  // (a crashed node) can leave its data-sharing pool's interprocess mutex locked, and Fast DDS
+  // 2.9.1's data-sharing listener then throws "Interprocess mutex timeout when locking" from its
+  // own thread, which aborts hil-run (seen in distributed.kill_actuator, with the backtrace).
+  node_options.transport_extras.no_data_sharing = true;
   node_options.transport_extras.no_shm = opt.no_shm;
   node_options.config_timeout_s = opt.wait_timeout_s + 5.0;
   common::NodeTiming timing;

@@ -131,6 +131,7 @@ TransportOptions transport_from(const hil::common::CommonOptions& options,
   transport.discovery_server = options.discovery_server;
   transport.peers = extras.peers;
   transport.shared_memory = !extras.no_shm;
+  if (extras.no_data_sharing) transport.data_sharing = false;
   return transport;
 }
 

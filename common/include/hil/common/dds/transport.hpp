@@ -47,6 +47,10 @@ struct TransportOptions {
 struct TransportExtras {
   std::vector<std::string> peers;  // --peer (repeatable), lan profile
   bool no_shm = false;             // --no-shm, loopback profile
+  // Not a flag: a process that must outlive any peer (hil-run's recorder) sets it. Fast DDS 2.9.1
+  // throws from its data-sharing listener thread (uncaught: the process aborts) when a writer was
+  // killed holding its pool's interprocess mutex.
+  bool no_data_sharing = false;
 };
 
 // Registers --peer and --no-shm on `app`.
