@@ -54,12 +54,6 @@ struct PeerView {
   std::int32_t pid = 0;
 };
 
-std::string state_word(hil::LifecycleState s) {
-  static const char* words[] = {"STARTING", "READY", "RUNNING", "PAUSED", "FINISHED", "ERROR"};
-  const auto i = static_cast<std::size_t>(s);
-  return i < 6 ? words[i] : "?";
-}
-
 class ClockMaster {
  public:
   ClockMaster(const ClockOptions& options, const Scenario& scenario,
@@ -458,7 +452,7 @@ class ClockMaster {
           if (peer.seen_ns == 0) {
             waiting.push_back(options_.required[i] + " (not seen)");
           } else if (peer.state != hil::STATE_READY || peer.run_id != run_id_) {
-            waiting.push_back(options_.required[i] + " (" + state_word(peer.state) + ")");
+            waiting.push_back(options_.required[i] + " (" + lifecycle_state_name(peer.state) + ")");
           }
         }
       }

@@ -2,7 +2,7 @@
 # hz). docs/monitor.md.
 add_library(hil_monitor_format STATIC src/format.cpp)
 target_include_directories(hil_monitor_format PUBLIC include)
-target_link_libraries(hil_monitor_format PUBLIC hil::idl spdlog::spdlog PRIVATE hil::warnings)
+target_link_libraries(hil_monitor_format PUBLIC hil::node spdlog::spdlog PRIVATE hil::warnings)
 add_library(hil::monitor_format ALIAS hil_monitor_format)
 
 add_executable(hil-monitor src/main.cpp)

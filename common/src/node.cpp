@@ -21,24 +21,6 @@ std::string host_name() {
   return buffer;
 }
 
-std::string state_name(hil::LifecycleState state) {
-  switch (state) {
-    case hil::STATE_STARTING:
-      return "STARTING";
-    case hil::STATE_READY:
-      return "READY";
-    case hil::STATE_RUNNING:
-      return "RUNNING";
-    case hil::STATE_PAUSED:
-      return "PAUSED";
-    case hil::STATE_FINISHED:
-      return "FINISHED";
-    case hil::STATE_ERROR:
-      return "ERROR";
-  }
-  return "?";
-}
-
 // "key = value" lines of a canonical scenario, keyed by "table.key" (lists of tables by index).
 std::vector<std::pair<std::string, std::string>> keyed_lines(const std::string& text) {
   std::vector<std::pair<std::string, std::string>> out;
@@ -77,6 +59,24 @@ std::string describe_scenario_difference(const std::string& mine, const std::str
     if (ours.count(key) == 0u) return key + ": absent from mine, run " + value;
   }
   return "the scenario texts differ";
+}
+
+const char* lifecycle_state_name(hil::LifecycleState state) {
+  switch (state) {
+    case hil::STATE_STARTING:
+      return "STARTING";
+    case hil::STATE_READY:
+      return "READY";
+    case hil::STATE_RUNNING:
+      return "RUNNING";
+    case hil::STATE_PAUSED:
+      return "PAUSED";
+    case hil::STATE_FINISHED:
+      return "FINISHED";
+    case hil::STATE_ERROR:
+      return "ERROR";
+  }
+  return "?";
 }
 
 hil::TimingSummary to_idl(const TimingStats& stats) {
@@ -327,7 +327,7 @@ void NodeRuntime::wait_status_delivered(std::chrono::milliseconds timeout) {
 
 void NodeRuntime::set_state(hil::LifecycleState state, const std::string& message) {
   if (status_->set_state(state, message)) {
-    log_->debug("state {}{}", state_name(state), message.empty() ? "" : ": " + message);
+    log_->debug("state {}{}", lifecycle_state_name(state), message.empty() ? "" : ": " + message);
   }
 }
 

@@ -175,24 +175,6 @@ long self_vm_hwm_kb() {
   return 0;
 }
 
-const char* state_name(hil::LifecycleState state) {
-  switch (state) {
-    case hil::STATE_STARTING:
-      return "STARTING";
-    case hil::STATE_READY:
-      return "READY";
-    case hil::STATE_RUNNING:
-      return "RUNNING";
-    case hil::STATE_PAUSED:
-      return "PAUSED";
-    case hil::STATE_FINISHED:
-      return "FINISHED";
-    case hil::STATE_ERROR:
-      return "ERROR";
-  }
-  return "?";
-}
-
 void print_summary(const nlohmann::json& m) {
   auto number = [&](const char* key) -> std::string {
     if (!m.contains(key) || m[key].is_null()) return "n/a";
@@ -618,7 +600,8 @@ int main(int argc, char** argv) {
           missing.push_back(std::string(name) +
                             (ext ? " (external, not seen yet)" : " (not seen yet)"));
         } else if (it->second.state != hil::STATE_READY && it->second.state != hil::STATE_RUNNING) {
-          missing.push_back(std::string(name) + " (" + state_name(it->second.state) +
+          missing.push_back(std::string(name) + " (" +
+                            common::lifecycle_state_name(it->second.state) +
                             (it->second.message.empty() ? "" : ": " + it->second.message) + ")");
         }
       }
@@ -755,7 +738,8 @@ int main(int argc, char** argv) {
         {"external", true},
         {"exit_status", nullptr},
         {"exit", it == peers.end() ? "external, never seen"
-                                   : std::string("external, last ") + state_name(it->second.state)},
+                                   : std::string("external, last ") +
+                                         common::lifecycle_state_name(it->second.state)},
         {"max_rss_kb", nullptr},
         {"rejected_samples", rejected_of(name)},
         {"log", nullptr}};

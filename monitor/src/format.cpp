@@ -2,6 +2,8 @@
 
 #include <spdlog/fmt/fmt.h>
 
+#include "hil/common/node.hpp"
+
 namespace hil::monitor {
 namespace {
 constexpr double kDegPerRad = 57.29577951308232;
@@ -22,24 +24,6 @@ const char* tick_kind(hil::TickKind kind) {
   return "?";
 }
 }  // namespace
-
-const char* state_name(hil::LifecycleState state) {
-  switch (state) {
-    case hil::STATE_STARTING:
-      return "STARTING";
-    case hil::STATE_READY:
-      return "READY";
-    case hil::STATE_RUNNING:
-      return "RUNNING";
-    case hil::STATE_PAUSED:
-      return "PAUSED";
-    case hil::STATE_FINISHED:
-      return "FINISHED";
-    case hil::STATE_ERROR:
-      return "ERROR";
-  }
-  return "?";
-}
 
 const char* mode_name(hil::ParticipationMode mode) {
   return mode == hil::MODE_FREE_RUNNING ? "free-running" : "lockstep";
@@ -93,9 +77,9 @@ std::string format(const hil::StepAck& s) {
 std::string format(const hil::ParticipantStatus& s) {
   std::string out = fmt::format(
       "{} on {} pid {}  {}  {}  run {:016x}  last step {}  heartbeat {}  overruns {}  rejected {}",
-      s.participant().to_string(), s.host().to_string(), s.pid(), state_name(s.state()),
-      mode_name(s.mode()), s.run_id(), s.last_step(), s.heartbeat(), s.overruns(),
-      s.rejected_samples());
+      s.participant().to_string(), s.host().to_string(), s.pid(),
+      common::lifecycle_state_name(s.state()), mode_name(s.mode()), s.run_id(), s.last_step(),
+      s.heartbeat(), s.overruns(), s.rejected_samples());
   if (!s.message().to_string().empty()) out += "  message: " + s.message().to_string();
   return out;
 }

@@ -364,7 +364,7 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
       std::string states;
       for (const auto& [name, peer] : peers) {
         states += fmt::format("{}{} {}", states.empty() ? "" : ", ", name,
-                              hil::monitor::state_name(peer.state()));
+                              lifecycle_state_name(peer.state()));
         if (name == names::kClock) text += fmt::format("  overruns {}", peer.overruns());
       }
       text += "  |  " + (states.empty() ? std::string("no participant seen") : states);
@@ -420,7 +420,7 @@ int run_list(const NodeOptions& options, double wait_s) {
               "last step", "overruns");
   for (const auto& [key, s] : seen) {
     std::printf("  %-12s %-20s %8d %-9s %-13s %10llu %9llu\n", s.participant().to_string().c_str(),
-                s.host().to_string().c_str(), s.pid(), hil::monitor::state_name(s.state()),
+                s.host().to_string().c_str(), s.pid(), lifecycle_state_name(s.state()),
                 hil::monitor::mode_name(s.mode()), static_cast<unsigned long long>(s.last_step()),
                 static_cast<unsigned long long>(s.overruns()));
   }

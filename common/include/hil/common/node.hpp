@@ -100,6 +100,9 @@ std::string describe_scenario_difference(const std::string& mine, const std::str
 // History depth of the per-step data topics in real-time mode (NodeRuntime::data_qos).
 inline constexpr std::int32_t kRealtimeDataDepth = 256;
 
+// "STARTING", "READY", "RUNNING", "PAUSED", "FINISHED" or "ERROR".
+const char* lifecycle_state_name(hil::LifecycleState state);
+
 // The IDL form of a timing summary (TimingSummary.idl).
 hil::TimingSummary to_idl(const TimingStats& stats);
 

@@ -27,7 +27,6 @@ std::string format(const hil::StepAck& s);
 std::string format(const hil::ParticipantStatus& s);
 std::string format(const hil::RunConfig& s);
 
-const char* state_name(hil::LifecycleState state);
 const char* mode_name(hil::ParticipationMode mode);
 
 }  // namespace hil::monitor
