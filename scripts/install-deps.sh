@@ -11,7 +11,14 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools docker-compose
   gnuplot-nox iproute2 util-linux procps psmisc jq
+  libcpp-httplib-dev libjs-dygraphs chromium
 )
+# Node.js and npm run the monitor's independent checks (the MCAP reader, the browser test; their
+# packages are pinned in tests/*/package-lock.json). A machine that already has a Node.js with npm
+# (from another source) keeps it; otherwise Debian's.
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

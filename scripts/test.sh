@@ -11,6 +11,15 @@ bash scripts/install-deps.sh
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake --preset release
 cmake --build --preset release -j "$jobs"
+# The npm packages of the tests' independent checkers (MCAP reader, browser driver), exactly as
+# locked, installed here because the tests run without a network. Skipped when already in place.
+while IFS= read -r lock; do
+  dir=$(dirname "$lock")
+  if [ ! -f "$dir/node_modules/.package-lock.json" ] || ! cmp -s "$lock" "$dir/.installed-lock"; then
+    echo "test.sh: npm ci in $dir"
+    (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error && cp package-lock.json .installed-lock)
+  fi
+done < <(find tests -name package-lock.json -not -path '*/node_modules/*' | sort)
 
 # Fast DDS leaves /dev/shm files when a process is killed; list them before and after.
 shm_files() { ls /dev/shm 2>/dev/null | grep -E '^(fastrtps_|sem\.fastrtps_|fast_datasharing_)' | sort || true; }

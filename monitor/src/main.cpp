@@ -32,6 +32,7 @@
 #include "hil/common/dds/participant.hpp"
 #include "hil/common/dds/transport.hpp"
 #include "hil/common/node.hpp"
+#include "hil/monitor/commands.hpp"
 #include "hil/monitor/format.hpp"
 
 #include <spdlog/fmt/fmt.h>
@@ -478,9 +479,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.05, 60.0))
       ->capture_default_str();
   watch->add_flag("--plain", plain, "one line per refresh instead of redrawing the screen");
+  const hil::monitor::Command more[] = {
+      hil::monitor::add_record_command(app, options),
+      hil::monitor::add_serve_command(app, options),
+      hil::monitor::add_report_command(app),
+  };
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   Shutdown::install();
   try {
+    for (const auto& command : more) {
+      if (command.subcommand->parsed()) return command.run();
+    }
     if (list->parsed()) return run_list(options, wait_s);
     if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
     if (watch->parsed()) return run_watch(options, duration_s, period_s, plain || !isatty(1));

@@ -5,3 +5,9 @@ set_tests_properties(monitor.cli PROPERTIES
   RUN_SERIAL TRUE
   TIMEOUT 120
   ENVIRONMENT "HIL_BIN=${CMAKE_BINARY_DIR}/bin;HIL_TEST_BIN=${CMAKE_BINARY_DIR}/tests;HIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# Each part's own tests (one owner each).
+include(${CMAKE_CURRENT_SOURCE_DIR}/record.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/serve.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/report.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/metrics.cmake OPTIONAL)

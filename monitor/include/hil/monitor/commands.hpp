@@ -1,0 +1,25 @@
+// The subcommands of hil-monitor that live in their own source files (record, serve, report).
+// Each registers its options on the application and returns the function main calls when the
+// subcommand was given; the function returns the process's exit status (docs/conventions.md).
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+#include "hil/common/node.hpp"
+
+namespace hil::monitor {
+
+struct Command {
+  CLI::App* subcommand = nullptr;
+  std::function<int()> run;
+};
+
+// `options` holds the common transport flags; it is filled by the parse and read when run() is
+// called, so a command keeps a reference, not a copy.
+Command add_record_command(CLI::App& app, const common::NodeOptions& options);  // record.cpp
+Command add_serve_command(CLI::App& app, const common::NodeOptions& options);   // serve.cpp
+Command add_report_command(CLI::App& app);                                      // report.cpp
+
+}  // namespace hil::monitor

@@ -1,0 +1,76 @@
+// The loop as a read-only observer sees it: best-effort, non-data-sharing readers of the three
+// per-step topics that make a step (PlantState, ControllerDiagnostics, ActuatorOutput), joined by
+// step into LoopSamples, plus every participant's latest ParticipantStatus and the run
+// configuration. It never writes and is not in the barrier: the loop never waits for it; a step
+// whose three samples do not all arrive is dropped (counted), never guessed.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "hil/ActuatorOutputPubSubTypes.h"
+#include "hil/ControllerDiagnosticsPubSubTypes.h"
+#include "hil/ParticipantStatusPubSubTypes.h"
+#include "hil/PlantStatePubSubTypes.h"
+#include "hil/RunConfigPubSubTypes.h"
+#include "hil/common/dds/participant.hpp"
+#include "hil/monitor/loop_metrics.hpp"
+
+namespace hil::monitor {
+
+class LoopTap {
+ public:
+  // Called on a DDS listener thread, once per joined step, in increasing step order. Keep it short.
+  using OnStep = std::function<void(const LoopSample&)>;
+
+  // Creates the readers on `participant` at once. `on_step` may be empty.
+  LoopTap(common::dds::Participant& participant, OnStep on_step);
+  ~LoopTap();
+  LoopTap(const LoopTap&) = delete;
+  LoopTap& operator=(const LoopTap&) = delete;
+
+  // Latest status of every participant seen, by name.
+  std::map<std::string, hil::ParticipantStatus> participants() const;
+  // The run configuration, once one was seen (the newest run's).
+  std::optional<hil::RunConfig> run_config() const;
+  std::uint64_t steps_joined() const { return joined_.load(); }
+  std::uint64_t steps_dropped() const { return dropped_.load(); }  // incomplete, given up
+
+ private:
+  enum Part : unsigned { kState = 0, kDiagnostics, kOutput, kParts };
+  static constexpr std::uint64_t kWindow = 64;  // steps held while their parts arrive
+  struct Slot {
+    std::uint64_t step = ~0ull;
+    std::uint64_t run_id = 0;
+    unsigned mask = 0;
+    LoopSample sample;
+  };
+  Slot& slot_for(std::uint64_t run_id, std::uint64_t step);  // with mutex_ held; null if stale
+  void complete(Slot& slot);                                 // with mutex_ held
+
+  OnStep on_step_;
+  mutable std::mutex mutex_;
+  std::array<Slot, kWindow> slots_;
+  std::uint64_t run_id_ = 0;
+  std::uint64_t newest_emitted_ = 0;
+  bool emitted_any_ = false;
+  std::map<std::string, hil::ParticipantStatus> participants_;
+  std::optional<hil::RunConfig> run_config_;
+  std::atomic<std::uint64_t> joined_{0}, dropped_{0};
+
+  common::dds::Reader<hil::PlantState, hil::PlantStatePubSubType> state_reader_;
+  common::dds::Reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>
+      diagnostics_reader_;
+  common::dds::Reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_reader_;
+  common::dds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> status_reader_;
+  common::dds::Reader<hil::RunConfig, hil::RunConfigPubSubType> config_reader_;
+};
+
+}  // namespace hil::monitor
