@@ -10,7 +10,7 @@ add_library(hil::monitor_format ALIAS hil_monitor_format)
 
 add_library(hil_monitor_metrics STATIC src/loop_metrics.cpp)
 target_include_directories(hil_monitor_metrics PUBLIC include)
-target_link_libraries(hil_monitor_metrics PRIVATE hil::warnings)
+target_link_libraries(hil_monitor_metrics PRIVATE spdlog::spdlog hil::warnings)
 add_library(hil::monitor_metrics ALIAS hil_monitor_metrics)
 
 add_library(hil_monitor_live STATIC src/loop_tap.cpp)

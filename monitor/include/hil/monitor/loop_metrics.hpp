@@ -1,6 +1,6 @@
 // Live control metrics of the loop, over a sliding window of the latest steps (issue 6): what the
 // monitor's watch, dashboard, recording and report show about the loop's health, beyond the
-// topics themselves. Pure computation (standard library only), fed one step at a time.
+// topics themselves. Pure computation (standard library, fmt for the text), fed one step at a time.
 //
 //   e_k = gamma_k - gamma_d,k                                   tracking error [rad]
 //   rms_e = sqrt(mean over the window of e_k^2),  max_e = max |e_k|
@@ -41,27 +41,27 @@ struct LoopSample {
 };
 
 struct LoopMetricsOptions {
-  double window_s = 2.0;                 // [s] length of the sliding window, (0, 3600]
-  double u_limit_rad = 0.0;              // [rad] command limit for u_saturated_fraction; 0 = off
-  double delta_resolution_rad = 1e-6;    // [rad] changes of delta below this are not motion
-  std::size_t min_reversals = 6;         // limit cycle: reversals needed in the window
-  double max_half_period_cv = 0.25;      // limit cycle: regularity of the half-periods
-  double min_amplitude_rad = 1.0e-3;     // [rad] limit cycle: smallest amplitude (0.057 deg)
+  double window_s = 2.0;               // [s] length of the sliding window, (0, 3600]
+  double u_limit_rad = 0.0;            // [rad] command limit for u_saturated_fraction; 0 = off
+  double delta_resolution_rad = 1e-6;  // [rad] changes of delta below this are not motion
+  std::size_t min_reversals = 6;       // limit cycle: reversals needed in the window
+  double max_half_period_cv = 0.25;    // limit cycle: regularity of the half-periods
+  double min_amplitude_rad = 1.0e-3;   // [rad] limit cycle: smallest amplitude (0.057 deg)
 };
 
 struct LimitCycle {
   bool detected = false;
-  std::size_t reversals = 0;   // reversals of delta in the window
-  double period_s = 0;         // 2 * mean half-period (when reversals >= 2)
-  double amplitude_rad = 0;    // half the mean peak-to-peak swing between reversals
-  double half_period_cv = 0;   // coefficient of variation of the half-periods
+  std::size_t reversals = 0;  // reversals of delta in the window
+  double period_s = 0;        // 2 * mean half-period (when reversals >= 2)
+  double amplitude_rad = 0;   // half the mean peak-to-peak swing between reversals
+  double half_period_cv = 0;  // coefficient of variation of the half-periods
 };
 
 struct LoopMetricsSnapshot {
-  std::uint64_t steps = 0;       // steps in the window
-  std::uint64_t last_step = 0;   // the newest step in the window
-  double span_s = 0;             // t of the newest minus t of the oldest step in the window
-  std::uint64_t missing = 0;     // steps absent from the window (a monitor that lost samples)
+  std::uint64_t steps = 0;      // steps in the window
+  std::uint64_t last_step = 0;  // the newest step in the window
+  double span_s = 0;            // t of the newest minus t of the oldest step in the window
+  std::uint64_t missing = 0;    // steps absent from the window (a monitor that lost samples)
   double rms_error_rad = 0, max_abs_error_rad = 0;
   double dead_band_fraction = 0, backlash_hold_fraction = 0, saturated_fraction = 0,
          rate_limited_fraction = 0, u_saturated_fraction = 0;

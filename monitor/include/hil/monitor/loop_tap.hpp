@@ -27,7 +27,8 @@ namespace hil::monitor {
 
 class LoopTap {
  public:
-  // Called on a DDS listener thread, once per joined step, in increasing step order. Keep it short.
+  // Called on a DDS listener thread, once per joined step, in increasing step order, with the
+  // tap's join lock held: keep it short (copy the sample), and do not call the tap from it.
   using OnStep = std::function<void(const LoopSample&)>;
 
   // Creates the readers on `participant` at once. `on_step` may be empty.
@@ -52,15 +53,18 @@ class LoopTap {
     unsigned mask = 0;
     LoopSample sample;
   };
-  Slot& slot_for(std::uint64_t run_id, std::uint64_t step);  // with mutex_ held; null if stale
-  void complete(Slot& slot);                                 // with mutex_ held
+  // With mutex_ held: the slot of (run, step) with `part` not yet filled, or nullptr (another run's
+  // sample, a duplicate, a step already given up).
+  Slot* slot_for(const hil::StepStamp& stamp, Part part);
+  void filled(Slot& slot);  // with mutex_ held: emits the step once its three parts are in
 
   OnStep on_step_;
-  mutable std::mutex mutex_;
+  std::mutex mutex_;  // the join
   std::array<Slot, kWindow> slots_;
   std::uint64_t run_id_ = 0;
   std::uint64_t newest_emitted_ = 0;
   bool emitted_any_ = false;
+  mutable std::mutex status_mutex_;  // participants_ and run_config_
   std::map<std::string, hil::ParticipantStatus> participants_;
   std::optional<hil::RunConfig> run_config_;
   std::atomic<std::uint64_t> joined_{0}, dropped_{0};
