@@ -13,6 +13,9 @@ namespace {
 constexpr double kDeg = 180.0 / 3.14159265358979323846;
 
 // Bits of hil::ActuatorOutput::status (idl/hil/ActuatorOutput.idl).
+// Bit of hil::ControllerDiagnostics::guard_flags
+// (controller/include/hil/controller/controller.hpp).
+constexpr std::uint32_t kCommandLimited = 2u;
 constexpr std::uint32_t kInDeadBand = 1u, kBacklashHolding = 2u, kSaturated = 4u, kRateLimited = 8u;
 
 void check(bool ok, const char* what) {
@@ -79,7 +82,6 @@ LimitCycle detect_limit_cycle(const std::deque<LoopSample>& window,
 
 LoopMetrics::LoopMetrics(LoopMetricsOptions options) : options_(options) {
   check(options_.window_s > 0 && options_.window_s <= 3600, "window_s must be in (0, 3600] s");
-  check(options_.u_limit_rad >= 0, "u_limit_rad must be >= 0");
   check(options_.delta_resolution_rad >= 0, "delta_resolution_rad must be >= 0");
   check(options_.min_reversals >= 2, "min_reversals must be >= 2");
   check(options_.max_half_period_cv >= 0, "max_half_period_cv must be >= 0");
@@ -104,7 +106,7 @@ LoopMetricsSnapshot LoopMetrics::snapshot() const {
   m.span_s = window_.back().t_s - window_.front().t_s;
   m.missing = (window_.back().step - window_.front().step + 1) - m.steps;
   double sum_e2 = 0;
-  std::uint64_t dead = 0, hold = 0, sat = 0, rate = 0, u_sat = 0;
+  std::uint64_t dead = 0, hold = 0, sat = 0, rate = 0, u_limited = 0;
   for (const LoopSample& s : window_) {
     const double e = s.gamma_rad - s.gamma_d_rad;
     sum_e2 += e * e;
@@ -113,7 +115,7 @@ LoopMetricsSnapshot LoopMetrics::snapshot() const {
     hold += (s.actuator_status & kBacklashHolding) != 0;
     sat += (s.actuator_status & kSaturated) != 0;
     rate += (s.actuator_status & kRateLimited) != 0;
-    u_sat += options_.u_limit_rad > 0 && std::abs(s.u_rad) >= options_.u_limit_rad;
+    u_limited += (s.guard_flags & kCommandLimited) != 0;
   }
   const double n = static_cast<double>(m.steps);
   m.rms_error_rad = std::sqrt(sum_e2 / n);
@@ -121,7 +123,7 @@ LoopMetricsSnapshot LoopMetrics::snapshot() const {
   m.backlash_hold_fraction = static_cast<double>(hold) / n;
   m.saturated_fraction = static_cast<double>(sat) / n;
   m.rate_limited_fraction = static_cast<double>(rate) / n;
-  m.u_saturated_fraction = static_cast<double>(u_sat) / n;
+  m.u_limited_fraction = static_cast<double>(u_limited) / n;
   m.limit_cycle = detect_limit_cycle(window_, options_);
   return m;
 }
@@ -139,8 +141,8 @@ std::string format(const LoopMetricsSnapshot& m) {
       100 * m.backlash_hold_fraction, 100 * m.saturated_fraction);
   if (m.rate_limited_fraction > 0)
     text += fmt::format("  rate limited {:.0f}%", 100 * m.rate_limited_fraction);
-  if (m.u_saturated_fraction > 0)
-    text += fmt::format("  u at limit {:.0f}%", 100 * m.u_saturated_fraction);
+  if (m.u_limited_fraction > 0)
+    text += fmt::format("  u clipped {:.0f}%", 100 * m.u_limited_fraction);
   if (m.limit_cycle.detected) {
     text += fmt::format("  LIMIT CYCLE period {:.3f} s amplitude {:.3f} deg",
                         m.limit_cycle.period_s, m.limit_cycle.amplitude_rad * kDeg);
@@ -159,14 +161,14 @@ std::string to_json_text(const LoopMetricsSnapshot& m) {
       "\"rms_error_rad\":{:.9g},\"rms_error_deg\":{:.9g},\"max_abs_error_rad\":{:.9g},"
       "\"max_abs_error_deg\":{:.9g},\"dead_band_fraction\":{:.9g},"
       "\"backlash_hold_fraction\":{:.9g},\"saturated_fraction\":{:.9g},"
-      "\"rate_limited_fraction\":{:.9g},\"u_saturated_fraction\":{:.9g},"
+      "\"rate_limited_fraction\":{:.9g},\"u_limited_fraction\":{:.9g},"
       "\"limit_cycle\":{{\"detected\":{},\"reversals\":{},\"period_s\":{:.9g},"
       "\"amplitude_rad\":{:.9g},\"amplitude_deg\":{:.9g},\"half_period_cv\":{:.9g}}}}}",
       m.steps, m.last_step, m.span_s, m.missing, m.rms_error_rad, m.rms_error_rad * kDeg,
       m.max_abs_error_rad, m.max_abs_error_rad * kDeg, m.dead_band_fraction,
-      m.backlash_hold_fraction, m.saturated_fraction, m.rate_limited_fraction,
-      m.u_saturated_fraction, m.limit_cycle.detected ? "true" : "false", m.limit_cycle.reversals,
-      m.limit_cycle.period_s, m.limit_cycle.amplitude_rad, m.limit_cycle.amplitude_rad * kDeg,
+      m.backlash_hold_fraction, m.saturated_fraction, m.rate_limited_fraction, m.u_limited_fraction,
+      m.limit_cycle.detected ? "true" : "false", m.limit_cycle.reversals, m.limit_cycle.period_s,
+      m.limit_cycle.amplitude_rad, m.limit_cycle.amplitude_rad * kDeg,
       m.limit_cycle.half_period_cv);
 }
 

@@ -48,16 +48,14 @@ TEST(LoopMetrics, RmsAndMaxOfTheTrackingErrorOverTheWindow) {
 }
 
 TEST(LoopMetrics, FractionsFromTheActuatorStatusBits) {
-  LoopMetricsOptions options;
-  options.u_limit_rad = 0.3;
-  LoopMetrics metrics(options);
+  LoopMetrics metrics;
   for (std::uint64_t k = 0; k < 1000; ++k) {
     LoopSample s = at(k);
     if (k % 4 == 0) s.actuator_status |= 1u;   // dead band: 1/4
     if (k % 5 == 0) s.actuator_status |= 2u;   // backlash holding: 1/5
     if (k % 10 == 0) s.actuator_status |= 4u;  // saturated: 1/10
     if (k % 20 == 0) s.actuator_status |= 8u;  // rate limited: 1/20
-    s.u_rad = k % 2 == 0 ? -0.3 : 0.29;        // |u| >= limit: 1/2
+    if (k % 2 == 0) s.guard_flags |= 2u;       // u clipped by the guard: 1/2
     metrics.add(s);
   }
   const auto m = metrics.snapshot();
@@ -65,7 +63,7 @@ TEST(LoopMetrics, FractionsFromTheActuatorStatusBits) {
   EXPECT_DOUBLE_EQ(m.backlash_hold_fraction, 0.2);
   EXPECT_DOUBLE_EQ(m.saturated_fraction, 0.1);
   EXPECT_DOUBLE_EQ(m.rate_limited_fraction, 0.05);
-  EXPECT_DOUBLE_EQ(m.u_saturated_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(m.u_limited_fraction, 0.5);
 }
 
 TEST(LoopMetrics, GapsAreCountedAndOldOrRepeatedStepsIgnored) {
@@ -161,7 +159,7 @@ TEST(LoopMetrics, RefusesOptionsOutOfRange) {
   bad.min_reversals = 1;
   EXPECT_THROW(LoopMetrics{bad}, std::invalid_argument);
   bad = {};
-  bad.u_limit_rad = -1;
+  bad.min_amplitude_rad = -1;
   EXPECT_THROW(LoopMetrics{bad}, std::invalid_argument);
 }
 

@@ -8,7 +8,7 @@
 //   backlash_hold_fraction = share with bit 2 (backlash holding: delta does not follow u)
 //   saturated_fraction     = share with bit 4 (|delta| at the deflection limit)
 //   rate_limited_fraction  = share with bit 8
-//   u_saturated_fraction   = share with |u_k| >= u_limit_rad (the command itself at its limit)
+//   u_limited_fraction     = share with controller guard bit 2 (the law's u clipped to the limit)
 //
 // Limit cycle (a sustained oscillation of delta, the classic symptom of a dead band or backlash
 // inside a loop with integral or adaptive action): a reversal of delta is a step where the sign of
@@ -42,7 +42,6 @@ struct LoopSample {
 
 struct LoopMetricsOptions {
   double window_s = 2.0;               // [s] length of the sliding window, (0, 3600]
-  double u_limit_rad = 0.0;            // [rad] command limit for u_saturated_fraction; 0 = off
   double delta_resolution_rad = 1e-6;  // [rad] changes of delta below this are not motion
   std::size_t min_reversals = 6;       // limit cycle: reversals needed in the window
   double max_half_period_cv = 0.25;    // limit cycle: regularity of the half-periods
@@ -64,7 +63,7 @@ struct LoopMetricsSnapshot {
   std::uint64_t missing = 0;    // steps absent from the window (a monitor that lost samples)
   double rms_error_rad = 0, max_abs_error_rad = 0;
   double dead_band_fraction = 0, backlash_hold_fraction = 0, saturated_fraction = 0,
-         rate_limited_fraction = 0, u_saturated_fraction = 0;
+         rate_limited_fraction = 0, u_limited_fraction = 0;
   LimitCycle limit_cycle;
 };
 
