@@ -28,13 +28,17 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
   const auto qos = tap_qos();
   state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
       common::topics::kPlantState, qos, [this](const hil::PlantState& s, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (Slot* slot = slot_for(s.stamp(), kState)) {
-          LoopSample& x = slot->sample;
+        const auto fill = [&s](LoopSample& x) {
           x.gamma_rad = s.gamma_rad();
           x.theta_rad = s.theta_rad();
           x.q_radps = s.q_radps();
           x.alpha_rad = s.alpha_rad();
+        };
+        std::lock_guard<std::mutex> lock(mutex_);
+        fill(latest_);
+        latest_parts_ |= 1u << kState;
+        if (Slot* slot = slot_for(s.stamp(), kState)) {
+          fill(slot->sample);
           filled(*slot);
         }
       });
@@ -42,10 +46,8 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
       participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
           common::topics::kDiagnostics, qos,
           [this](const hil::ControllerDiagnostics& s, const hdds::SampleInfo&) {
-            std::lock_guard<std::mutex> lock(mutex_);
-            if (Slot* slot = slot_for(s.stamp(), kDiagnostics)) {
-              // u and gamma_d from the diagnostics, as the recorder takes them (launcher/recorder).
-              LoopSample& x = slot->sample;
+            // u and gamma_d from the diagnostics, as the recorder takes them (launcher/recorder).
+            const auto fill = [&s](LoopSample& x) {
               x.gamma_d_rad = s.gamma_d_rad();
               x.u_rad = s.u_rad();
               x.zeta = s.zeta();
@@ -57,6 +59,14 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
               x.w2_norm = s.w2_norm();
               x.w3_norm = s.w3_norm();
               x.guard_flags = s.guard_flags();
+            };
+            std::lock_guard<std::mutex> lock(mutex_);
+            fill(latest_);
+            latest_.step = s.stamp().step();
+            latest_.t_s = static_cast<double>(s.stamp().t_ns()) * 1e-9;
+            latest_parts_ |= 1u << kDiagnostics;
+            if (Slot* slot = slot_for(s.stamp(), kDiagnostics)) {
+              fill(slot->sample);
               filled(*slot);
             }
           });
@@ -64,6 +74,9 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
       common::topics::kActuatorOutput, qos,
       [this](const hil::ActuatorOutput& s, const hdds::SampleInfo&) {
         std::lock_guard<std::mutex> lock(mutex_);
+        latest_.delta_rad = s.delta_rad();
+        latest_.actuator_status = s.status();
+        latest_parts_ |= 1u << kOutput;
         if (Slot* slot = slot_for(s.stamp(), kOutput)) {
           slot->sample.delta_rad = s.delta_rad();
           slot->sample.actuator_status = s.status();
@@ -136,6 +149,12 @@ void LoopTap::filled(Slot& slot) {
   ++joined_;
   if (on_step_) on_step_(slot.sample);
   slot = Slot{};
+}
+
+LoopSample LoopTap::latest(unsigned* parts) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (parts != nullptr) *parts = latest_parts_;
+  return latest_;
 }
 
 std::map<std::string, hil::ParticipantStatus> LoopTap::participants() const {

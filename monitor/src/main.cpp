@@ -34,6 +34,7 @@
 #include "hil/common/node.hpp"
 #include "hil/monitor/commands.hpp"
 #include "hil/monitor/format.hpp"
+#include "hil/monitor/loop_tap.hpp"
 
 #include <spdlog/fmt/fmt.h>
 
@@ -287,48 +288,22 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
 
 // The loop at a glance: the latest sample of each per-step topic, the rate, every participant's
 // state. Reads only the latest (best effort, no queue to drain), so it keeps up at any speed.
-int run_watch(const NodeOptions& options, double duration_s, double period_s, bool plain) {
+int run_watch(const NodeOptions& options, double duration_s, double period_s, bool plain,
+              double window_s) {
   auto participant = make_participant(options);
-  std::mutex mutex;
-  hil::PlantState state;
-  hil::ControllerDiagnostics diag;
-  hil::ActuatorOutput output;
-  bool have_state = false, have_diag = false, have_output = false;
-  std::map<std::string, hil::ParticipantStatus> peers;
-  std::int64_t dt_ns = 0;
-  const auto qos = watch_qos(hdds::per_step_qos(kRealtimeDataDepth));
-  auto r1 = participant->make_reader<hil::PlantState, hil::PlantStatePubSubType>(
-      topics::kPlantState, qos, [&](const hil::PlantState& s, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        state = s;
-        have_state = true;
-      });
-  auto r2 =
-      participant->make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
-          topics::kDiagnostics, qos,
-          [&](const hil::ControllerDiagnostics& s, const hdds::SampleInfo&) {
-            std::lock_guard<std::mutex> lock(mutex);
-            diag = s;
-            have_diag = true;
-          });
-  auto r3 = participant->make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
-      topics::kActuatorOutput, qos, [&](const hil::ActuatorOutput& s, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        output = s;
-        have_output = true;
-      });
-  auto r4 = participant->make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-      topics::kStatus, watch_qos(hdds::status_qos(64)),
-      [&](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        peers[s.participant().to_string()] = s;
-      });
-  auto r5 = participant->make_reader<hil::RunConfig, hil::RunConfigPubSubType>(
-      topics::kRunConfig, hdds::durable_qos(),
-      [&](const hil::RunConfig& c, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        dt_ns = c.dt_ns();
-      });
+  hil::monitor::LoopMetricsOptions metrics_options;
+  metrics_options.window_s = window_s;
+  std::mutex metrics_mutex;
+  hil::monitor::LoopMetrics metrics(metrics_options);
+  std::uint64_t newest = 0;
+  // The metrics need every step of the window; the join gives whole steps (those whose three
+  // samples all reached the monitor) and counts the others.
+  hil::monitor::LoopTap tap(*participant, [&](const hil::monitor::LoopSample& sample) {
+    std::lock_guard<std::mutex> lock(metrics_mutex);
+    if (sample.step < newest) metrics.reset();  // a new run on the domain
+    newest = sample.step;
+    metrics.add(sample);
+  });
   constexpr double kDeg = 57.29577951308232;
   const auto start = std::chrono::steady_clock::now();
   std::uint64_t last_step = 0;
@@ -337,43 +312,45 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
   bool seen = false;
   while (!Shutdown::requested()) {
     if (!sleep_interruptible(std::chrono::milliseconds(static_cast<long>(period_s * 1000)))) break;
-    std::string text;
+    unsigned parts = 0;
+    const hil::monitor::LoopSample x = tap.latest(&parts);
+    const auto peers = tap.participants();
+    const auto config = tap.run_config();
+    hil::monitor::LoopMetricsSnapshot snapshot;
     {
-      std::lock_guard<std::mutex> lock(mutex);
-      const auto now = std::chrono::steady_clock::now();
-      const double elapsed = std::chrono::duration<double>(now - last_time).count();
-      const std::uint64_t step = have_diag ? diag.stamp().step() : 0;
-      // The rate needs a step seen at the previous refresh.
-      const double rate = have_last && elapsed > 0 && step >= last_step
-                              ? static_cast<double>(step - last_step) / elapsed
-                              : 0.0;
-      last_step = step;
-      have_last = have_diag;
-      last_time = now;
-      seen = seen || have_diag || have_state || !peers.empty();
-      const double e_deg = have_diag ? diag.e1_rad() * kDeg : 0.0;
-      text += fmt::format(
-          "step {}  t {:.3f} s  gamma_d {:+.3f} deg  gamma {:+.3f} deg  e {:+.3f} deg  u {:+.3f} "
-          "deg  "
-          "delta {:+.3f} deg  zeta {:+.3f}  N(zeta) {:+.3f}  |  {:.0f} steps/s  rtf {:.2f}",
-          step, have_diag ? static_cast<double>(diag.stamp().t_ns()) * 1e-9 : 0.0,
-          have_diag ? diag.gamma_d_rad() * kDeg : 0.0, have_state ? state.gamma_rad() * kDeg : 0.0,
-          e_deg, have_diag ? diag.u_rad() * kDeg : 0.0,
-          have_output ? output.delta_rad() * kDeg : 0.0, have_diag ? diag.zeta() : 0.0,
-          have_diag ? diag.nussbaum() : 0.0, rate,
-          dt_ns > 0 ? rate * static_cast<double>(dt_ns) * 1e-9 : 0.0);
-      std::string states;
-      for (const auto& [name, peer] : peers) {
-        states += fmt::format("{}{} {}", states.empty() ? "" : ", ", name,
-                              lifecycle_state_name(peer.state()));
-        if (name == names::kClock) text += fmt::format("  overruns {}", peer.overruns());
-      }
-      text += "  |  " + (states.empty() ? std::string("no participant seen") : states);
+      std::lock_guard<std::mutex> lock(metrics_mutex);
+      snapshot = metrics.snapshot();
     }
+    const bool have_diag = (parts & 2u) != 0;
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - last_time).count();
+    // The rate needs a step seen at the previous refresh.
+    const double rate = have_last && elapsed > 0 && x.step >= last_step
+                            ? static_cast<double>(x.step - last_step) / elapsed
+                            : 0.0;
+    last_step = x.step;
+    have_last = have_diag;
+    last_time = now;
+    seen = seen || parts != 0 || !peers.empty();
+    const std::int64_t dt_ns = config ? config->dt_ns() : 0;
+    std::string text = fmt::format(
+        "step {}  t {:.3f} s  gamma_d {:+.3f} deg  gamma {:+.3f} deg  e {:+.3f} deg  u {:+.3f} "
+        "deg  delta {:+.3f} deg  zeta {:+.3f}  N(zeta) {:+.3f}  |  {:.0f} steps/s  rtf {:.2f}",
+        x.step, x.t_s, x.gamma_d_rad * kDeg, x.gamma_rad * kDeg,
+        (x.gamma_rad - x.gamma_d_rad) * kDeg, x.u_rad * kDeg, x.delta_rad * kDeg, x.zeta,
+        x.nussbaum, rate, dt_ns > 0 ? rate * static_cast<double>(dt_ns) * 1e-9 : 0.0);
+    std::string states;
+    for (const auto& [name, peer] : peers) {
+      states += fmt::format("{}{} {}", states.empty() ? "" : ", ", name,
+                            lifecycle_state_name(peer.state()));
+      if (name == names::kClock) text += fmt::format("  overruns {}", peer.overruns());
+    }
+    text += "  |  " + (states.empty() ? std::string("no participant seen") : states);
+    const std::string metrics_text = hil::monitor::format(snapshot);
     if (plain) {
-      std::printf("watch: %s\n", text.c_str());
+      std::printf("watch: %s\nwatch: %s\n", text.c_str(), metrics_text.c_str());
     } else {
-      std::printf("\033[H\033[2J%s\n", text.c_str());  // one screen, redrawn
+      std::printf("\033[H\033[2J%s\n%s\n", text.c_str(), metrics_text.c_str());  // one screen
     }
     std::fflush(stdout);
     if (duration_s > 0 &&
@@ -381,12 +358,13 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
       break;
     }
   }
-  r1 = {};
-  r2 = {};
-  r3 = {};
-  r4 = {};
-  r5 = {};
-  participant.reset();
+  if (tap.steps_dropped() > 0) {
+    std::fprintf(stderr,
+                 "hil-monitor: %llu step(s) not whole at the monitor (left out of the "
+                 "metrics), %llu joined\n",
+                 static_cast<unsigned long long>(tap.steps_dropped()),
+                 static_cast<unsigned long long>(tap.steps_joined()));
+  }
   if (!seen) {
     std::fprintf(stderr, "hil-monitor: nothing seen on domain %d\n", options.common.domain_id);
     return kExitFailure;
@@ -478,7 +456,11 @@ int main(int argc, char** argv) {
   watch->add_option("--period-s", period_s, "refresh period")
       ->check(CLI::Range(0.05, 60.0))
       ->capture_default_str();
-  watch->add_flag("--plain", plain, "one line per refresh instead of redrawing the screen");
+  watch->add_flag("--plain", plain, "two lines per refresh instead of redrawing the screen");
+  double metrics_window_s = 2.0;
+  watch->add_option("--window-s", metrics_window_s, "window of the live control metrics")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
   const hil::monitor::Command more[] = {
       hil::monitor::add_record_command(app, options),
       hil::monitor::add_serve_command(app, options),
@@ -492,7 +474,8 @@ int main(int argc, char** argv) {
     }
     if (list->parsed()) return run_list(options, wait_s);
     if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
-    if (watch->parsed()) return run_watch(options, duration_s, period_s, plain || !isatty(1));
+    if (watch->parsed())
+      return run_watch(options, duration_s, period_s, plain || !isatty(1), metrics_window_s);
     return run_hz(options, topic, duration_s, window_s);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hil-monitor: %s\n", e.what());

@@ -41,6 +41,10 @@ class LoopTap {
   std::map<std::string, hil::ParticipantStatus> participants() const;
   // The run configuration, once one was seen (the newest run's).
   std::optional<hil::RunConfig> run_config() const;
+  // The newest sample of each of the three topics, whether or not its step joined (a free-running
+  // rig's samples never join the others'): step and t are the diagnostics'. `parts` says which
+  // topics have delivered (bit 0 state, 1 diagnostics, 2 output).
+  LoopSample latest(unsigned* parts = nullptr) const;
   std::uint64_t steps_joined() const { return joined_.load(); }
   std::uint64_t steps_dropped() const { return dropped_.load(); }  // incomplete, given up
 
@@ -59,7 +63,9 @@ class LoopTap {
   void filled(Slot& slot);  // with mutex_ held: emits the step once its three parts are in
 
   OnStep on_step_;
-  std::mutex mutex_;  // the join
+  mutable std::mutex mutex_;  // the join and latest_
+  LoopSample latest_;
+  unsigned latest_parts_ = 0;
   std::array<Slot, kWindow> slots_;
   std::uint64_t run_id_ = 0;
   std::uint64_t newest_emitted_ = 0;
