@@ -1,5 +1,7 @@
 #include "hil/monitor/loop_tap.hpp"
 
+#include <array>
+
 #include "hil/common/node.hpp"
 
 namespace hil::monitor {
@@ -23,29 +25,63 @@ hdds::QosPreset tap_status_qos() {
 
 }  // namespace
 
+struct LoopTap::State {
+  enum Part : unsigned { kState = 0, kDiagnostics, kOutput, kParts };
+  static constexpr std::uint64_t kWindow = 64;  // steps held while their parts arrive
+  struct Slot {
+    std::uint64_t step = ~0ull;
+    unsigned mask = 0;
+    LoopSample sample;
+  };
+
+  // With mutex held: the slot of (run, step) with `part` not yet filled, or nullptr (another
+  // run's sample, a duplicate, a step already given up, the tap closed).
+  Slot* slot_for(const hil::StepStamp& stamp, Part part);
+  void filled(Slot& slot);  // with mutex held: emits the step once its three parts are in
+
+  OnStep on_step;
+  bool closed = false;       // the tap is gone: callbacks do nothing (both mutexes guard it)
+  mutable std::mutex mutex;  // the join and latest
+  std::array<Slot, kWindow> slots;
+  std::uint64_t run_id = 0;
+  std::uint64_t newest_emitted = 0;
+  bool emitted_any = false;
+  LoopSample latest;
+  unsigned latest_parts = 0;
+  std::uint64_t joined = 0, dropped = 0;
+
+  mutable std::mutex status_mutex;  // participants and run_config
+  std::map<std::string, hil::ParticipantStatus> participants;
+  std::optional<hil::RunConfig> run_config;
+};
+
 LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
-    : on_step_(std::move(on_step)) {
+    : state_(std::make_shared<State>()) {
+  state_->on_step = std::move(on_step);
   const auto qos = tap_qos();
+  const std::shared_ptr<State> shared = state_;
   state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
-      common::topics::kPlantState, qos, [this](const hil::PlantState& s, const hdds::SampleInfo&) {
+      common::topics::kPlantState, qos,
+      [shared](const hil::PlantState& s, const hdds::SampleInfo&) {
         const auto fill = [&s](LoopSample& x) {
           x.gamma_rad = s.gamma_rad();
           x.theta_rad = s.theta_rad();
           x.q_radps = s.q_radps();
           x.alpha_rad = s.alpha_rad();
         };
-        std::lock_guard<std::mutex> lock(mutex_);
-        fill(latest_);
-        latest_parts_ |= 1u << kState;
-        if (Slot* slot = slot_for(s.stamp(), kState)) {
+        std::lock_guard<std::mutex> lock(shared->mutex);
+        if (shared->closed) return;
+        fill(shared->latest);
+        shared->latest_parts |= 1u << State::kState;
+        if (State::Slot* slot = shared->slot_for(s.stamp(), State::kState)) {
           fill(slot->sample);
-          filled(*slot);
+          shared->filled(*slot);
         }
       });
   diagnostics_reader_ =
       participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
           common::topics::kDiagnostics, qos,
-          [this](const hil::ControllerDiagnostics& s, const hdds::SampleInfo&) {
+          [shared](const hil::ControllerDiagnostics& s, const hdds::SampleInfo&) {
             // u and gamma_d from the diagnostics, as the recorder takes them (launcher/recorder).
             const auto fill = [&s](LoopSample& x) {
               x.gamma_d_rad = s.gamma_d_rad();
@@ -60,77 +96,79 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
               x.w3_norm = s.w3_norm();
               x.guard_flags = s.guard_flags();
             };
-            std::lock_guard<std::mutex> lock(mutex_);
-            fill(latest_);
-            latest_.step = s.stamp().step();
-            latest_.t_s = static_cast<double>(s.stamp().t_ns()) * 1e-9;
-            latest_parts_ |= 1u << kDiagnostics;
-            if (Slot* slot = slot_for(s.stamp(), kDiagnostics)) {
+            std::lock_guard<std::mutex> lock(shared->mutex);
+            if (shared->closed) return;
+            fill(shared->latest);
+            shared->latest.step = s.stamp().step();
+            shared->latest.t_s = static_cast<double>(s.stamp().t_ns()) * 1e-9;
+            shared->latest_parts |= 1u << State::kDiagnostics;
+            if (State::Slot* slot = shared->slot_for(s.stamp(), State::kDiagnostics)) {
               fill(slot->sample);
-              filled(*slot);
+              shared->filled(*slot);
             }
           });
   output_reader_ = participant.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
       common::topics::kActuatorOutput, qos,
-      [this](const hil::ActuatorOutput& s, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        latest_.delta_rad = s.delta_rad();
-        latest_.actuator_status = s.status();
-        latest_parts_ |= 1u << kOutput;
-        if (Slot* slot = slot_for(s.stamp(), kOutput)) {
+      [shared](const hil::ActuatorOutput& s, const hdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(shared->mutex);
+        if (shared->closed) return;
+        shared->latest.delta_rad = s.delta_rad();
+        shared->latest.actuator_status = s.status();
+        shared->latest_parts |= 1u << State::kOutput;
+        if (State::Slot* slot = shared->slot_for(s.stamp(), State::kOutput)) {
           slot->sample.delta_rad = s.delta_rad();
           slot->sample.actuator_status = s.status();
-          filled(*slot);
+          shared->filled(*slot);
         }
       });
   status_reader_ =
       participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
           common::topics::kStatus, tap_status_qos(),
-          [this](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
-            std::lock_guard<std::mutex> lock(status_mutex_);
-            participants_[s.participant().to_string()] = s;
+          [shared](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
+            std::lock_guard<std::mutex> lock(shared->status_mutex);
+            if (!shared->closed) shared->participants[s.participant().to_string()] = s;
           });
   // Durable (reliable, transient local): the configuration of a run that started before the tap.
   config_reader_ = participant.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(
       common::topics::kRunConfig, hdds::durable_qos(),
-      [this](const hil::RunConfig& s, const hdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(status_mutex_);
-        if (run_config_ && run_config_->run_id() != s.run_id()) participants_.clear();
-        run_config_ = s;
+      [shared](const hil::RunConfig& s, const hdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(shared->status_mutex);
+        if (shared->closed) return;
+        if (shared->run_config && shared->run_config->run_id() != s.run_id()) {
+          shared->participants.clear();
+        }
+        shared->run_config = s;
       });
 }
 
 LoopTap::~LoopTap() {
-  // The readers go first, so that no listener runs on a half-destroyed tap.
-  config_reader_ = {};
-  status_reader_ = {};
-  output_reader_ = {};
-  diagnostics_reader_ = {};
-  state_reader_ = {};
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  std::lock_guard<std::mutex> status_lock(state_->status_mutex);
+  state_->closed = true;
+  state_->on_step = nullptr;  // it may refer to the owner's objects, which go next
 }
 
-LoopTap::Slot* LoopTap::slot_for(const hil::StepStamp& stamp, Part part) {
-  if (stamp.run_id() != run_id_) {
+LoopTap::State::Slot* LoopTap::State::slot_for(const hil::StepStamp& stamp, Part part) {
+  if (stamp.run_id() != run_id) {
     // A new run on the domain: follow it when the run configuration names it (or when there is
     // none yet); a straggler of the old run is ignored.
     std::uint64_t configured = 0;
     {
-      std::lock_guard<std::mutex> lock(status_mutex_);
-      if (run_config_) configured = run_config_->run_id();
+      std::lock_guard<std::mutex> lock(status_mutex);
+      if (run_config) configured = run_config->run_id();
     }
     if (configured != 0 && configured != stamp.run_id()) return nullptr;
-    run_id_ = stamp.run_id();
-    for (Slot& slot : slots_) slot = Slot{};
-    emitted_any_ = false;
-    newest_emitted_ = 0;
+    run_id = stamp.run_id();
+    for (Slot& slot : slots) slot = Slot{};
+    emitted_any = false;
+    newest_emitted = 0;
   }
   const std::uint64_t step = stamp.step();
-  if (emitted_any_ && step <= newest_emitted_) return nullptr;  // too late: given up
-  Slot& slot = slots_[step % kWindow];
+  if (emitted_any && step <= newest_emitted) return nullptr;  // too late: given up
+  Slot& slot = slots[step % kWindow];
   if (slot.step != step) {
     slot = Slot{};  // an older step that never completed (counted as dropped when passed)
     slot.step = step;
-    slot.run_id = stamp.run_id();
     slot.sample.step = step;
     slot.sample.t_s = static_cast<double>(stamp.t_ns()) * 1e-9;
   }
@@ -140,31 +178,41 @@ LoopTap::Slot* LoopTap::slot_for(const hil::StepStamp& stamp, Part part) {
   return &slot;
 }
 
-void LoopTap::filled(Slot& slot) {
+void LoopTap::State::filled(Slot& slot) {
   if (slot.mask != (1u << kParts) - 1) return;
   const std::uint64_t step = slot.step;
-  if (emitted_any_ && step > newest_emitted_ + 1) dropped_ += step - newest_emitted_ - 1;
-  emitted_any_ = true;
-  newest_emitted_ = step;
-  ++joined_;
-  if (on_step_) on_step_(slot.sample);
+  if (emitted_any && step > newest_emitted + 1) dropped += step - newest_emitted - 1;
+  emitted_any = true;
+  newest_emitted = step;
+  ++joined;
+  if (on_step) on_step(slot.sample);
   slot = Slot{};
 }
 
 LoopSample LoopTap::latest(unsigned* parts) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (parts != nullptr) *parts = latest_parts_;
-  return latest_;
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  if (parts != nullptr) *parts = state_->latest_parts;
+  return state_->latest;
+}
+
+std::uint64_t LoopTap::steps_joined() const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  return state_->joined;
+}
+
+std::uint64_t LoopTap::steps_dropped() const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  return state_->dropped;
 }
 
 std::map<std::string, hil::ParticipantStatus> LoopTap::participants() const {
-  std::lock_guard<std::mutex> lock(status_mutex_);
-  return participants_;
+  std::lock_guard<std::mutex> lock(state_->status_mutex);
+  return state_->participants;
 }
 
 std::optional<hil::RunConfig> LoopTap::run_config() const {
-  std::lock_guard<std::mutex> lock(status_mutex_);
-  return run_config_;
+  std::lock_guard<std::mutex> lock(state_->status_mutex);
+  return state_->run_config;
 }
 
 }  // namespace hil::monitor

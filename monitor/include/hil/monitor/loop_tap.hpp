@@ -5,8 +5,6 @@
 // whose three samples do not all arrive is dropped (counted), never guessed.
 #pragma once
 
-#include <array>
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -45,35 +43,15 @@ class LoopTap {
   // rig's samples never join the others'): step and t are the diagnostics'. `parts` says which
   // topics have delivered (bit 0 state, 1 diagnostics, 2 output).
   LoopSample latest(unsigned* parts = nullptr) const;
-  std::uint64_t steps_joined() const { return joined_.load(); }
-  std::uint64_t steps_dropped() const { return dropped_.load(); }  // incomplete, given up
+  std::uint64_t steps_joined() const;
+  std::uint64_t steps_dropped() const;  // incomplete, given up
 
  private:
-  enum Part : unsigned { kState = 0, kDiagnostics, kOutput, kParts };
-  static constexpr std::uint64_t kWindow = 64;  // steps held while their parts arrive
-  struct Slot {
-    std::uint64_t step = ~0ull;
-    std::uint64_t run_id = 0;
-    unsigned mask = 0;
-    LoopSample sample;
-  };
-  // With mutex_ held: the slot of (run, step) with `part` not yet filled, or nullptr (another run's
-  // sample, a duplicate, a step already given up).
-  Slot* slot_for(const hil::StepStamp& stamp, Part part);
-  void filled(Slot& slot);  // with mutex_ held: emits the step once its three parts are in
-
-  OnStep on_step_;
-  mutable std::mutex mutex_;  // the join and latest_
-  LoopSample latest_;
-  unsigned latest_parts_ = 0;
-  std::array<Slot, kWindow> slots_;
-  std::uint64_t run_id_ = 0;
-  std::uint64_t newest_emitted_ = 0;
-  bool emitted_any_ = false;
-  mutable std::mutex status_mutex_;  // participants_ and run_config_
-  std::map<std::string, hil::ParticipantStatus> participants_;
-  std::optional<hil::RunConfig> run_config_;
-  std::atomic<std::uint64_t> joined_{0}, dropped_{0};
+  // The participant owns the DDS readers and keeps them (and their callbacks) until it is itself
+  // deleted, which may be after this tap: the callbacks hold this state by shared_ptr, and once
+  // the tap is gone (`closed`) they do nothing.
+  struct State;
+  std::shared_ptr<State> state_;
 
   common::dds::Reader<hil::PlantState, hil::PlantStatePubSubType> state_reader_;
   common::dds::Reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>
