@@ -41,9 +41,13 @@ mon watch --duration-s 1.6 --period-s 0.4 >"$WORK/watch.out" 2>"$WORK/watch.err"
   fail "watch: exit $? ($(cat "$WORK/watch.err"))"
 [ "$(grep -c '^watch: step [0-9]* .*gamma_d .* deg .* u .* deg .* delta .* zeta .* steps/s .* plant RUNNING' "$WORK/watch.out")" -ge 3 ] ||
   fail "watch output: $(cat "$WORK/watch.out")"
-wsteps=$(sed -E 's/^watch: step ([0-9]+) .*/\1/' "$WORK/watch.out")
+wsteps=$(grep '^watch: step' "$WORK/watch.out" | sed -E 's/^watch: step ([0-9]+) .*/\1/')
 [ "$(sort -n -u <<<"$wsteps" | wc -l)" -eq "$(wc -l <<<"$wsteps")" ] && sort -n -c <<<"$wsteps" ||
   fail "watch: steps do not advance: $(tr '\n' ' ' <<<"$wsteps")"
+# The live control metrics under each refresh: window, RMS and max error, the actuator's shares,
+# the limit-cycle verdict.
+[ "$(grep -Ec '^watch: last [0-9.]+ s: rms e [0-9.]+ deg  max \|e\| [0-9.]+ deg  dead band [0-9]+%  backlash hold [0-9]+%  saturated [0-9]+%.*(no limit cycle|LIMIT CYCLE)' "$WORK/watch.out")" -ge 3 ] ||
+  fail "watch: no live metrics lines: $(cat "$WORK/watch.out")"
 
 # Bad input.
 mon echo hil/no/such >/dev/null 2>"$WORK/bad.err"
