@@ -11,6 +11,7 @@
 #include <unistd.h>
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -75,9 +76,11 @@ class ClockMaster {
     realtime_ = options.realtime.realtime();
     for (std::size_t i = 0; i < options.required.size(); ++i) index_[options.required[i]] = i;
     // Acks come from the ends of the step's causal chain (docs/lockstep.md): the plant (its ack of
-    // k follows u_k and delta_k) and the recorder; without a plant in the barrier, from everyone.
+    // k follows u_k and delta_k) and the recorders (hil-run's, and any extra participant such as
+    // hil-monitor record --barrier: nothing else follows from their completion); without a plant
+    // in the barrier, from everyone.
     for (const auto& name : options.required) {
-      if (name == names::kPlant || name == names::kRecorder) acknowledging_.push_back(name);
+      if (name != names::kActuator && name != names::kController) acknowledging_.push_back(name);
     }
     if (realtime_ || std::find(acknowledging_.begin(), acknowledging_.end(), names::kPlant) ==
                          acknowledging_.end()) {
@@ -276,6 +279,13 @@ class ClockMaster {
     std::vector<std::size_t> chain;
     for (const auto& name : order) {
       if (index_.count(name) != 0u) chain.push_back(index_.at(name));
+    }
+    // Extra participants (hil-run --expect) come after the recorder: like it, they consume the
+    // step's samples and hold nothing anyone else waits for.
+    for (std::size_t i = 0; i < options_.required.size(); ++i) {
+      if (std::find(order.begin(), order.end(), options_.required[i]) == order.end()) {
+        chain.push_back(i);
+      }
     }
     return chain;
   }
@@ -691,10 +701,26 @@ int main(int argc, char** argv) {
                  "longest a step may take before the run aborts")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
-  app.add_option("--required", options.required, "participants in the barrier")
+  // Beyond the four known names, any participant name (at most 31 characters, as StepAck and
+  // ParticipantStatus carry it): an extra participant that records, e.g. hil-monitor record
+  // --barrier.
+  app.add_option("--required", options.required,
+                 "participants in the barrier (plant, actuator, controller, recorder, or the "
+                 "name of an extra participant)")
       ->delimiter(',')
-      ->check(
-          CLI::IsMember({names::kPlant, names::kActuator, names::kController, names::kRecorder}))
+      ->check(CLI::Validator(
+          [](std::string& name) -> std::string {
+            if (name.empty() || name.size() > 31)
+              return "a participant name has 1 to 31 characters";
+            for (const char c : name) {
+              if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '-' &&
+                  c != '.') {
+                return "participant name '" + name + "': letters, digits, '_', '-' and '.' only";
+              }
+            }
+            return "";
+          },
+          "NAME"))
       ->capture_default_str();
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   auto log =
@@ -714,6 +740,10 @@ int main(int argc, char** argv) {
   for (const auto& rig : options.realtime.free_running) {
     options.required.erase(std::remove(options.required.begin(), options.required.end(), rig),
                            options.required.end());
+  }
+  if (options.required.size() > 16) {  // RunConfig.required is a sequence of at most 16 names
+    log->error("{} participants in the barrier: at most 16", options.required.size());
+    return kExitUsage;
   }
   if (options.required.empty()) {
     log->error("no participant left in the barrier (--required minus --free-running)");

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -48,6 +49,7 @@ struct Options {
   std::string scenario_path;
   std::string out_dir;
   std::vector<std::string> external;
+  std::vector<std::string> expect;  // extra participants in the barrier, started by the user
   std::vector<std::string> overrides;
   double rtf = 0.0;
   bool rtf_given = false;
@@ -242,6 +244,28 @@ int main(int argc, char** argv) {
                  "do not start this participant: it is run by hand, here or on another machine "
                  "(repeatable)")
       ->check(CLI::IsMember({"plant", "actuator", "controller"}));
+  app.add_option("--expect", opt.expect,
+                 "an extra participant in the barrier that you start yourself, e.g. hil-monitor "
+                 "record --barrier (participant 'monitor'); the clock waits for it to be READY "
+                 "and for its acknowledgement of every step (repeatable)")
+      ->check(CLI::Validator(
+          [](std::string& name) -> std::string {
+            if (name == common::names::kClock || name == common::names::kPlant ||
+                name == common::names::kActuator || name == common::names::kController ||
+                name == common::names::kRecorder) {
+              return "'" + name + "' is a participant of the run already (use --external)";
+            }
+            if (name.empty() || name.size() > 31)
+              return "a participant name has 1 to 31 characters";
+            for (const char c : name) {
+              if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '-' &&
+                  c != '.') {
+                return "participant name '" + name + "': letters, digits, '_', '-' and '.' only";
+              }
+            }
+            return "";
+          },
+          "NAME"));
   app.add_option("--set", opt.overrides,
                  "override a scenario key: KEY=VALUE (repeatable), e.g. run.duration_s=100");
   auto* rtf_option =
@@ -369,6 +393,7 @@ int main(int argc, char** argv) {
       }
       required += (required.empty() ? "" : ",") + std::string(name);
     }
+    for (const auto& name : opt.expect) required += "," + name;
     std::vector<std::string> clock_args = {
         "--wait-timeout-s", format_number(opt.wait_timeout_s, true),
         "--step-timeout-s", format_number(opt.step_timeout_s, true),
@@ -432,6 +457,17 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "  (on another machine: --interface <that machine's address>%s)\n",
                    peer.c_str());
     }
+  }
+
+  for (const auto& name : opt.expect) {
+    std::vector<std::string> command = {bin + "/hil-monitor"};
+    command.insert(command.end(), transport_args.begin(), transport_args.end());
+    command.insert(command.end(), {"record", "--barrier", "--name", name, "--out", "DIR"});
+    std::fprintf(stderr,
+                 "hil-run: the clock expects '%s' in the barrier: start it yourself within %s s, "
+                 "e.g.:\n  %s\n",
+                 name.c_str(), format_number(opt.wait_timeout_s).c_str(),
+                 join_command(command).c_str());
   }
 
   // The recorder, in this process.
@@ -593,15 +629,16 @@ int main(int argc, char** argv) {
       next_wait_report_ns = now + kSecond;
       const auto peers = recorder->peers();
       std::vector<std::string> missing;
-      for (const char* name : kNodeNames) {
+      std::vector<std::string> waited(std::begin(kNodeNames), std::end(kNodeNames));
+      waited.insert(waited.end(), opt.expect.begin(), opt.expect.end());
+      for (const auto& name : waited) {
         const auto it = peers.find(name);
-        const bool ext = external.count(name) != 0;
+        const bool ext = external.count(name) != 0 ||
+                         std::find(opt.expect.begin(), opt.expect.end(), name) != opt.expect.end();
         if (it == peers.end()) {
-          missing.push_back(std::string(name) +
-                            (ext ? " (external, not seen yet)" : " (not seen yet)"));
+          missing.push_back(name + (ext ? " (external, not seen yet)" : " (not seen yet)"));
         } else if (it->second.state != hil::STATE_READY && it->second.state != hil::STATE_RUNNING) {
-          missing.push_back(std::string(name) + " (" +
-                            common::lifecycle_state_name(it->second.state) +
+          missing.push_back(name + " (" + common::lifecycle_state_name(it->second.state) +
                             (it->second.message.empty() ? "" : ": " + it->second.message) + ")");
         }
       }

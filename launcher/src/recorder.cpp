@@ -32,18 +32,21 @@ bool finite(std::initializer_list<double> values) {
 }  // namespace
 
 Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenario,
-                   const std::string& run_dir)
+                   const std::string& run_dir, RecorderOptions options)
     : runtime_(runtime),
+      options_(std::move(options)),
       scenario_(scenario),
       dt_ns_(scenario.dt_ns()),
       steps_(scenario.steps()),
       series_(std::make_unique<common::TimeSeriesWriter>(run_dir + "/timeseries.csv")),
       metrics_(scenario) {
   auto& participant = runtime_.participant();
-  const auto qos = common::dds::per_step_qos(kRecorderReaderDepth);
+  auto qos = common::dds::per_step_qos(kRecorderReaderDepth);
+  qos.reliable = options_.reliable;
   state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
       common::topics::kPlantState, qos,
       [this](const hil::PlantState& s, const common::dds::SampleInfo& info) {
+        if (options_.on_state) options_.on_state(s, info);
         if (!finite({s.gamma_rad(), s.theta_rad(), s.q_radps(), s.alpha_rad(), s.d_w_radps(),
                      s.d_n_radps2()})) {
           runtime_.reject(common::topics::kPlantState, info,
@@ -59,6 +62,7 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
   output_reader_ = participant.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
       common::topics::kActuatorOutput, qos,
       [this](const hil::ActuatorOutput& s, const common::dds::SampleInfo& info) {
+        if (options_.on_output) options_.on_output(s, info);
         if (!finite({s.delta_rad(), s.u_rad()})) {
           runtime_.reject(common::topics::kActuatorOutput, info,
                           "non-finite output at step " + std::to_string(s.stamp().step()));
@@ -78,6 +82,7 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
       participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
           common::topics::kDiagnostics, qos,
           [this](const hil::ControllerDiagnostics& s, const common::dds::SampleInfo& info) {
+            if (options_.on_diagnostics) options_.on_diagnostics(s, info);
             if (!finite({s.u_rad(), s.gamma_d_rad()})) {
               runtime_.reject(
                   common::topics::kDiagnostics, info,
@@ -136,10 +141,18 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
                         std::to_string(step) + ")");
     return nullptr;
   }
-  if (step < next || step >= next + kWindow || step >= steps_) {
+  if (!options_.reliable && step < steps_) {
+    // Best effort: a step already given up is not a bad sample, only a late one; a step beyond
+    // the window gives up the oldest ones (their samples were lost while this one came).
+    if (step < next) return nullptr;
+    if (step >= next + kWindow) skip_to(step - kWindow + 1);
+    latest_step_[topic] = std::max(latest_step_[topic], static_cast<std::int64_t>(step));
+  }
+  const std::uint64_t first = next_step_.load();
+  if (step < first || step >= first + kWindow || step >= steps_) {
     runtime_.reject(name, info,
-                    "step " + std::to_string(step) + " outside [" + std::to_string(next) + ", " +
-                        std::to_string(next + kWindow) + ")");
+                    "step " + std::to_string(step) + " outside [" + std::to_string(first) + ", " +
+                        std::to_string(first + kWindow) + ")");
     return nullptr;
   }
   Slot& slot = slots_[step % kWindow];
@@ -165,7 +178,21 @@ void Recorder::complete_steps() {
     const std::uint64_t k = next_step_.load();
     Slot& slot = slots_[k % kWindow];
     if ((latest_.mask & rigs) != rigs) return;
-    if (slot.step != k || (slot.mask & stepped) != stepped) return;
+    if (slot.step != k || (slot.mask & stepped) != stepped) {
+      if (options_.reliable) return;
+      // Best effort: step k is given up once every topic that lacks it has delivered a later step.
+      const unsigned have = slot.step == k ? slot.mask : 0u;
+      for (unsigned topic = 0; topic < kTopicCount; ++topic) {
+        const unsigned bit = 1u << topic;
+        if ((stepped & bit) != 0 && (have & bit) == 0 &&
+            latest_step_[topic] <= static_cast<std::int64_t>(k)) {
+          return;  // its sample may still come
+        }
+      }
+      skip_to(k + 1);
+      continue;
+    }
+    if (options_.step_ready && !options_.step_ready(k)) return;
     const std::int64_t start_ns = common::monotonic_ns();
     // The same fields from the same sources as sim/src/in_process_runner.cpp.
     const auto& x = rig_topic_[kState] ? latest_.state : slot.state;
@@ -210,11 +237,30 @@ void Recorder::complete_steps() {
     metrics_.add(r);
     slot.mask = 0;
     slot.step = ~0ull;
+    recorded_.fetch_add(1);
     next_step_.store(k + 1);
     last_step_ns_.store(common::monotonic_ns());
     runtime_.set_last_step(k);
     runtime_.ack(k, common::monotonic_ns() - start_ns);
   }
+}
+
+void Recorder::skip_to(std::uint64_t step) {
+  const std::uint64_t next = next_step_.load();
+  if (step <= next) return;
+  for (Slot& slot : slots_) {
+    if (slot.step != ~0ull && slot.step < step) {
+      slot.step = ~0ull;
+      slot.mask = 0;
+    }
+  }
+  missing_.fetch_add(step - next);
+  next_step_.store(step);
+}
+
+void Recorder::poll() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  complete_steps();
 }
 
 void Recorder::on_status(const hil::ParticipantStatus& status) {
@@ -279,7 +325,7 @@ void Recorder::close() {
 
 int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
   try {
-    runtime_.accept_run_config();
+    if (runtime_.run_id() == 0) runtime_.accept_run_config();  // else the caller accepted it
     std::lock_guard<std::mutex> lock(mutex_);
     rig_topic_[kState] = runtime_.free_running(common::names::kPlant);
     rig_topic_[kOutput] = runtime_.free_running(common::names::kActuator);

@@ -4,12 +4,15 @@
 // (sim/src/in_process_runner.cpp), streams it to timeseries.csv and the metrics, and acknowledges
 // the step only after its row is written. It also follows every participant's status (for the
 // launcher's "waiting for ..." and error messages).
+// hil-monitor record uses it too (RecorderOptions): in the barrier under its own name, or as a
+// best-effort observer outside it that leaves out the steps whose samples did not all arrive.
 #pragma once
 
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -52,25 +55,53 @@ struct PeerStatus {
   std::map<std::string, std::uint64_t> overruns_by_participant;  // the clock's
 };
 
+// How a recorder other than hil-run's reads (hil-monitor record). The defaults are hil-run's.
+struct RecorderOptions {
+  // Reliable readers: the recorder is in the barrier, no step is lost. False: best-effort readers
+  // (an observer outside the barrier, which a reliable reader could stall, docs/monitor.md); a step
+  // whose sample was lost is left out (steps_missing()) once every topic that lacks it delivered a
+  // later step: a reader gets each writer's samples in order, so the lost one will not come.
+  bool reliable = true;
+  // Called in the listener thread with every valid sample of the three topics, as received (before
+  // any check), and before the sample can complete its step (so before its step is acknowledged).
+  std::function<void(const hil::PlantState&, const common::dds::SampleInfo&)> on_state;
+  std::function<void(const hil::ActuatorOutput&, const common::dds::SampleInfo&)> on_output;
+  std::function<void(const hil::ControllerDiagnostics&, const common::dds::SampleInfo&)>
+      on_diagnostics;
+  // An extra condition for writing and acknowledging step k (the caller holds other topics' samples
+  // of k); called with the recorder's lock held, so it must not call back into the recorder. Call
+  // poll() when it may have become true.
+  std::function<bool(std::uint64_t step)> step_ready;
+};
+
 class Recorder {
  public:
   // Creates the readers on the runtime's participant at once (so matching runs while the other
   // processes start) and opens `run_dir`/timeseries.csv.
   Recorder(common::NodeRuntime& runtime, const common::Scenario& scenario,
-           const std::string& run_dir);
+           const std::string& run_dir, RecorderOptions options = {});
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  // The participant's whole life: accept the run configuration, wait (bounded) for the writers of
-  // the three topics, READY, record, until the run ends. Returns the runtime's exit status
-  // (0 finished, 1 failed, 2 refused, 130 interrupted); `error` says why when not 0.
+  // The participant's whole life: accept the run configuration (unless the runtime accepted one
+  // already), wait (bounded) for the writers of the three topics, READY, record, until the run
+  // ends. Returns the runtime's exit status (0 finished, 1 failed, 2 refused, 130 interrupted);
+  // `error` says why when not 0.
   int run(std::chrono::milliseconds match_timeout, std::string& error);
 
-  std::uint64_t steps_recorded() const { return next_step_.load(); }
+  // Writes every step that became complete (RecorderOptions::step_ready changed).
+  void poll();
+
+  std::uint64_t steps_recorded() const { return recorded_.load(); }
+  // Best-effort readers only: steps left out because a sample of theirs was lost (or came before
+  // the recorder joined); the steps still pending at the end are not counted here.
+  std::uint64_t steps_missing() const { return missing_.load(); }
+  // The next step a row is expected for (recorded + missing).
+  std::uint64_t next_step() const { return next_step_.load(); }
   std::uint64_t steps_expected() const { return steps_; }
   std::uint64_t rejected() const { return runtime_.rejected(); }
-  bool complete() const { return next_step_.load() >= steps_; }
+  bool complete() const { return recorded_.load() >= steps_; }
   std::int64_t tick0_ns() const { return tick0_ns_.load(); }  // 0 if no tick yet
   std::int64_t last_step_ns() const {
     return last_step_ns_.load();
@@ -107,9 +138,12 @@ class Recorder {
   // sample of a free-running rig's topic goes to latest_ instead (the returned slot).
   Slot* admit(Topic topic, const hil::StepStamp& stamp, const common::dds::SampleInfo& info);
   void complete_steps();  // with mutex_ held
+  // Best-effort readers: gives up every step before `step` (with mutex_ held).
+  void skip_to(std::uint64_t step);
   void on_status(const hil::ParticipantStatus& status);
 
   common::NodeRuntime& runtime_;
+  const RecorderOptions options_;
   const common::Scenario scenario_;
   const std::int64_t dt_ns_;
   const std::uint64_t steps_;
@@ -124,6 +158,10 @@ class Recorder {
   Slot latest_;  // latest_.mask: which rig topics have a sample
   std::array<std::optional<eprosima::fastrtps::rtps::InstanceHandle_t>, kTopicCount> writers_;
   std::atomic<std::uint64_t> next_step_{0};
+  std::atomic<std::uint64_t> recorded_{0};
+  std::atomic<std::uint64_t> missing_{0};
+  // Best-effort readers: the latest step each topic delivered (-1: none yet).
+  std::array<std::int64_t, kTopicCount> latest_step_{-1, -1, -1};
   std::atomic<std::int64_t> tick0_ns_{0};
   std::atomic<std::int64_t> last_step_ns_{0};
   std::atomic<std::uint64_t> last_tick_{0};
