@@ -1,15 +1,689 @@
-// hil-monitor record (issue 6): placeholder until its part lands.
+// hil-monitor record (docs/monitor-record.md): a live run into a run folder in hil-sim's format
+// (scenario.toml, timeseries.csv, metrics.json) plus recording.mcap, every topic of the contract
+// with its IDL schema and each sample's CDR bytes, so the recording opens in Foxglove.
+//   --barrier: in the lockstep barrier as participant NAME (the run must expect it: hil-run
+//              --expect NAME): reliable readers, step k acknowledged only once its row and every
+//              per-step sample of k are written; nothing is lost at full lockstep speed.
+//   otherwise: an observer outside the barrier with best-effort readers (a reliable observer can
+//              stall the loop, docs/monitor.md): a step whose samples did not all arrive is left
+//              out of timeseries.csv and counted (steps_missing), never guessed.
+// The rows come from hil-run's recorder (hil::launcher::Recorder), so they are assembled exactly as
+// hil-sim's and hil-run's.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <spdlog/fmt/fmt.h>
+#include <nlohmann/json.hpp>
+
+#include "hil/ActuatorCommandPubSubTypes.h"
+#include "hil/ActuatorOutputPubSubTypes.h"
+#include "hil/ClockTickPubSubTypes.h"
+#include "hil/ControllerDiagnosticsPubSubTypes.h"
+#include "hil/ParticipantStatusPubSubTypes.h"
+#include "hil/PlantStatePubSubTypes.h"
+#include "hil/ReferencePubSubTypes.h"
+#include "hil/RunConfigPubSubTypes.h"
+#include "hil/StepAckPubSubTypes.h"
+#include "hil/common/node.hpp"
+#include "hil/common/run_record.hpp"
+#include "hil/launcher/recorder.hpp"
 #include "hil/monitor/commands.hpp"
+#include "hil/monitor/mcap_writer.hpp"
+#include "hil/monitor/record_schemas.hpp"
 
 namespace hil::monitor {
+namespace {
 
-Command add_record_command(CLI::App& app, const common::NodeOptions&) {
-  Command command;
-  command.subcommand = app.add_subcommand("record", "not implemented yet");
-  command.run = [] {
-    std::fprintf(stderr, "hil-monitor record: not implemented yet\n");
-    return 1;
+namespace fs = std::filesystem;
+namespace hdds = common::dds;
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+
+constexpr const char* kMcapName = "recording.mcap";
+// What a recording writes into DIR (and, with --force, replaces).
+constexpr const char* kOutputs[] = {"scenario.toml", "timeseries.csv", "metrics.json", kMcapName};
+
+struct RecordOptions {
+  std::string out;
+  bool barrier = false;
+  std::string name = "monitor";
+  double duration_s = 0;
+  double wait_s = 15;
+  bool force = false;
+};
+
+std::uint64_t realtime_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull +
+         static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
+long self_vm_hwm_kb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  }
+  return 0;
+}
+
+// Per-step topics whose sample of step k must be written before k is acknowledged, besides the
+// recorder's own three (state, output, diagnostics).
+enum Gate : unsigned { kGateTick = 0, kGateCommand, kGateReference, kGateCount };
+
+// The MCAP side of the recording: one channel per topic, thread-safe (the DDS listener threads of
+// all readers write into it).
+class Recording {
+ public:
+  explicit Recording(const std::string& path) : writer_(path, options()) {}
+
+  // Registers a topic: its schema (once per type) and its channel. Before any write.
+  template <class PubSubType>
+  std::size_t add_topic(const std::string& topic, const std::string& type, bool reliable) {
+    std::uint16_t schema = 0;
+    for (const auto& channel : channels_) {
+      if (channel->type == type) schema = channel->schema_id;
+    }
+    if (schema == 0) schema = writer_.add_schema(type, "omgidl", idl_schema(type));
+    auto channel = std::make_unique<Channel>();
+    channel->topic = topic;
+    channel->type = type;
+    channel->schema_id = schema;
+    channel->type_support = std::make_unique<PubSubType>();
+    channel->id = writer_.add_channel(
+        schema, topic, "cdr",
+        {{"dds_type", type}, {"reliability", reliable ? "reliable" : "best_effort"}});
+    channels_.push_back(std::move(channel));
+    return channels_.size() - 1;
+  }
+
+  void add_metadata(const std::string& name, const std::map<std::string, std::string>& values) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    writer_.add_metadata(name, values);
+  }
+
+  // Serializes the sample with its type's PubSubType (the CDR bytes with their encapsulation
+  // header, as a DDS writer puts them on the wire) and writes it. False if the recording is closed
+  // or failed (the first error is kept).
+  bool write(std::size_t index, const void* sample, const hdds::SampleInfo& info) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (writer_.closed() || !error_.empty()) return false;
+    Channel& channel = *channels_[index];
+    try {
+      auto* type = channel.type_support.get();
+      const std::uint32_t size = type->getSerializedSizeProvider(const_cast<void*>(sample))();
+      if (channel.payload.max_size < size) channel.payload.reserve(size);
+      channel.payload.length = 0;
+      if (!type->serialize(const_cast<void*>(sample), &channel.payload)) {
+        throw std::runtime_error("cannot serialize a " + channel.type + " sample of " +
+                                 channel.topic);
+      }
+      const std::int64_t source_ns = info.source_timestamp.to_ns();
+      writer_.write_message(
+          channel.id, static_cast<std::uint32_t>(info.sample_identity.sequence_number().low),
+          realtime_ns(), source_ns > 0 ? static_cast<std::uint64_t>(source_ns) : 0,
+          channel.payload.data, channel.payload.length);
+      return true;
+    } catch (const std::exception& e) {
+      error_ = e.what();
+      return false;
+    }
+  }
+
+  // Closes the file properly (summary, footer). Idempotent; later writes are ignored.
+  void close() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (writer_.closed()) return;
+    try {
+      writer_.close();
+    } catch (const std::exception& e) {
+      if (error_.empty()) error_ = e.what();
+    }
+  }
+
+  std::string error() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return error_;
+  }
+  nlohmann::json samples_per_topic() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    nlohmann::json out = nlohmann::json::object();
+    for (const auto& channel : channels_) {
+      out[channel->topic] = writer_.channel_message_count(channel->id);
+    }
+    return out;
+  }
+  std::uint64_t messages() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return writer_.message_count();
+  }
+  std::uint64_t chunks() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return writer_.chunk_count();
+  }
+
+ private:
+  static mcap::WriterOptions options() {
+    mcap::WriterOptions o;
+    o.library = "hil-monitor record";
+    return o;
+  }
+  struct Channel {
+    std::string topic, type;
+    std::uint16_t id = 0, schema_id = 0;
+    std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type_support;
+    SerializedPayload_t payload;
   };
+  mutable std::mutex mutex_;
+  mcap::Writer writer_;
+  std::vector<std::unique_ptr<Channel>> channels_;
+  std::string error_;
+};
+
+// DIR: refuses an existing non-empty folder without --force, creates it if needed, and proves it
+// writable before anything is started. Returns "" or the error; `created` says whether the folder
+// is new (removed again if the recording never starts).
+std::string prepare_folder(const RecordOptions& ro, bool& created) {
+  std::error_code ec;
+  created = false;
+  if (fs::exists(ro.out, ec)) {
+    if (!fs::is_directory(ro.out, ec)) return ro.out + ": exists and is not a folder";
+    if (!fs::is_empty(ro.out, ec) && !ro.force) {
+      return ro.out + ": folder exists and is not empty (--force records into it, replacing " +
+             "scenario.toml, timeseries.csv, metrics.json and " + kMcapName + ")";
+    }
+  } else {
+    fs::create_directories(ro.out, ec);
+    if (ec) return ro.out + ": cannot create the folder: " + ec.message();
+    created = true;
+  }
+  const std::string probe = ro.out + "/.hil-record-probe";
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) {
+    const std::string why = std::strerror(errno);
+    if (created) fs::remove(ro.out, ec);
+    created = false;
+    return ro.out + ": folder not writable: " + why;
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return "";
+}
+
+bool contains(const hil::RunConfig& config, const std::string& name) {
+  for (const auto& who : config.required()) {
+    if (who.to_string() == name) return true;
+  }
+  return false;
+}
+
+// Waits (bounded) until every participant of the run's barrier but `self` says READY (or RUNNING)
+// for this run. Returns "" or what it still waits for.
+std::string wait_for_peers_ready(common::NodeRuntime& runtime, const hil::RunConfig& config,
+                                 const std::string& self, std::chrono::milliseconds timeout) {
+  // The reader lives as long as the participant: its callback owns what it touches.
+  struct Seen {
+    std::mutex mutex;
+    std::map<std::string, hil::LifecycleState> states;
+  };
+  auto seen = std::make_shared<Seen>();
+  const std::uint64_t run_id = config.run_id();
+  runtime.participant().make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+      common::topics::kStatus, hdds::status_qos(64),
+      [seen, run_id](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
+        if (s.run_id() != run_id) return;
+        std::lock_guard<std::mutex> lock(seen->mutex);
+        seen->states[s.participant().to_string()] = s.state();
+      });
+  std::string waiting;
+  auto all_ready = [&] {
+    std::lock_guard<std::mutex> lock(seen->mutex);
+    const auto& states = seen->states;
+    waiting.clear();
+    for (const auto& who : config.required()) {
+      const std::string name = who.to_string();
+      if (name == self) continue;
+      const auto it = states.find(name);
+      if (it != states.end() &&
+          (it->second == hil::STATE_READY || it->second == hil::STATE_RUNNING)) {
+        continue;
+      }
+      waiting += (waiting.empty() ? "" : ", ") + name + " (" +
+                 (it == states.end() ? std::string("not seen")
+                                     : common::lifecycle_state_name(it->second)) +
+                 ")";
+    }
+    return waiting.empty();
+  };
+  if (runtime.wait_until(all_ready, timeout)) return "";
+  if (runtime.ended()) return "the run ended while waiting for its participants";
+  all_ready();
+  return "the run's participants were not READY within " +
+         fmt::format("{:g}", static_cast<double>(timeout.count()) / 1000.0) + " s: " + waiting;
+}
+
+int run_record(const common::NodeOptions& cli, const RecordOptions& ro) {
+  bool created = false;
+  if (const std::string error = prepare_folder(ro, created); !error.empty()) {
+    std::fprintf(stderr, "hil-monitor record: %s\n", error.c_str());
+    return error.find("not empty") != std::string::npos ? common::kExitUsage : common::kExitFailure;
+  }
+  auto forget_folder = [&] {
+    std::error_code ec;
+    if (created) fs::remove_all(ro.out, ec);
+  };
+
+  common::NodeOptions node_options = cli;
+  node_options.config_timeout_s = ro.wait_s;
+  // Never data-sharing, like hil-run's recorder and the monitor: a SIGKILLed writer can leave its
+  // pool's interprocess mutex locked, and Fast DDS 2.9.1's data-sharing listener then aborts the
+  // reading process; over the shared-memory transport a reader's coming and going costs nothing.
+  node_options.transport_extras.no_data_sharing = true;
+  common::NodeTiming timing;
+  timing.config_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(ro.wait_s * 1000));
+  timing.match_timeout = std::chrono::milliseconds(10000);
+  auto log =
+      common::make_logger(ro.name, node_options.common.log_level, node_options.common.log_file);
+
+  std::unique_ptr<common::NodeRuntime> runtime;
+  try {
+    runtime = std::make_unique<common::NodeRuntime>(ro.name, node_options, log, timing);
+    runtime->accept_run_config();
+  } catch (const common::RunRefused& e) {
+    std::fprintf(stderr, "hil-monitor record: %s\n", e.what());
+    runtime.reset();
+    forget_folder();
+    return common::kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hil-monitor record: %s\n", e.what());
+    runtime.reset();
+    forget_folder();
+    return common::Shutdown::requested() ? common::kExitInterrupted : common::kExitFailure;
+  }
+  const std::int64_t found_ns = common::monotonic_ns();  // --duration-s counts from here
+  const hil::RunConfig config = runtime->run_config();
+  const bool expected = contains(config, ro.name);
+  if (ro.barrier != expected) {
+    std::fprintf(
+        stderr,
+        ro.barrier
+            ? "hil-monitor record: run %016llx (domain %d) does not expect '%s' in its barrier: "
+              "start the run with hil-run --expect %s, or record without --barrier\n"
+            : "hil-monitor record: run %016llx (domain %d) expects '%s' in its barrier (hil-run "
+              "--expect %s): record with --barrier, or the run waits for it\n",
+        static_cast<unsigned long long>(config.run_id()), node_options.common.domain_id,
+        ro.name.c_str(), ro.name.c_str());
+    runtime.reset();
+    forget_folder();
+    return common::kExitUsage;
+  }
+  const common::Scenario scenario = runtime->scenario();
+  if (ro.barrier) {
+    // The nodes wait until their writers have matched as many readers as they expect (the plant's
+    // state: the controller and the recorder) and count any reader: a reader of ours matched
+    // first would let a node start before hil-run's recorder is matched, and the recorder would
+    // miss step 0 (seen: "step 0 not completed within 2 s: no acknowledgement from recorder").
+    // So the recorder's readers are created once every other participant of the barrier is
+    // READY, i.e. past those waits.
+    if (const std::string error =
+            wait_for_peers_ready(*runtime, config, ro.name, timing.match_timeout);
+        !error.empty()) {
+      std::fprintf(stderr, "hil-monitor record: %s\n", error.c_str());
+      const bool interrupted = common::Shutdown::requested();
+      if (!interrupted) runtime->fail("record: " + error);
+      runtime->wait_status_delivered(std::chrono::milliseconds(500));
+      runtime.reset();
+      forget_folder();
+      return interrupted ? common::kExitInterrupted : common::kExitFailure;
+    }
+  }
+
+  // The run is there: from here on the folder is written (and closed properly whatever happens).
+  std::error_code ec;
+  for (const char* name : kOutputs) fs::remove(ro.out + "/" + name, ec);
+  const std::string mcap_path = ro.out + "/" + kMcapName;
+  const std::string mcap_part = mcap_path + ".part";
+  std::unique_ptr<Recording> recording;
+  std::unique_ptr<launcher::Recorder> recorder;
+  try {
+    common::write_file_atomic(ro.out + "/scenario.toml", common::to_toml(scenario));
+    recording = std::make_unique<Recording>(mcap_part);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hil-monitor record: %s\n", e.what());
+    runtime.reset();
+    forget_folder();
+    return common::kExitFailure;
+  }
+
+  const bool reliable = ro.barrier;
+  auto qos = [&](hdds::QosPreset preset) {
+    preset.reliable = reliable;
+    return preset;
+  };
+  namespace topics = common::topics;
+  // The channels, in the order of docs/topics.md.
+  const std::size_t ch_tick =
+      recording->add_topic<hil::ClockTickPubSubType>(topics::kTick, "hil::ClockTick", reliable);
+  const std::size_t ch_control =
+      recording->add_topic<hil::ClockTickPubSubType>(topics::kControl, "hil::ClockTick", reliable);
+  const std::size_t ch_config =
+      recording->add_topic<hil::RunConfigPubSubType>(topics::kRunConfig, "hil::RunConfig", true);
+  const std::size_t ch_ack =
+      recording->add_topic<hil::StepAckPubSubType>(topics::kAck, "hil::StepAck", reliable);
+  const std::size_t ch_state = recording->add_topic<hil::PlantStatePubSubType>(
+      topics::kPlantState, "hil::PlantState", reliable);
+  const std::size_t ch_command = recording->add_topic<hil::ActuatorCommandPubSubType>(
+      topics::kActuatorCommand, "hil::ActuatorCommand", reliable);
+  const std::size_t ch_output = recording->add_topic<hil::ActuatorOutputPubSubType>(
+      topics::kActuatorOutput, "hil::ActuatorOutput", reliable);
+  const std::size_t ch_reference = recording->add_topic<hil::ReferencePubSubType>(
+      topics::kReference, "hil::Reference", reliable);
+  const std::size_t ch_diagnostics = recording->add_topic<hil::ControllerDiagnosticsPubSubType>(
+      topics::kDiagnostics, "hil::ControllerDiagnostics", reliable);
+  const std::size_t ch_status = recording->add_topic<hil::ParticipantStatusPubSubType>(
+      topics::kStatus, "hil::ParticipantStatus", reliable);
+  recording->add_metadata(
+      "hil.run",
+      {{"run_id", fmt::format("{:016x}", config.run_id())},
+       {"scenario_name", config.scenario_name().to_string()},
+       {"scenario_digest", config.scenario_digest().to_string()},
+       {"dt_ns", std::to_string(config.dt_ns())},
+       {"steps", std::to_string(config.steps())},
+       {"clock_mode", config.mode() == hil::CLOCK_MODE_REALTIME ? "realtime" : "lockstep"},
+       {"domain_id", std::to_string(node_options.common.domain_id)},
+       {"recorder", ro.name},
+       {"barrier", ro.barrier ? "true" : "false"}});
+
+  // Step k of the gated topics written (-1: none yet): the condition for acknowledging k.
+  std::array<std::atomic<std::int64_t>, kGateCount> written{};
+  for (auto& w : written) w.store(-1);
+  std::atomic<launcher::Recorder*> poll_target{nullptr};
+  const std::uint64_t run_id = config.run_id();
+  std::atomic<bool> failed{false};
+  auto on_write_error = [&] {
+    if (!failed.exchange(true)) {
+      runtime->fail("cannot write " + mcap_part + ": " + recording->error());
+    }
+  };
+
+  launcher::RecorderOptions options;
+  options.reliable = reliable;
+  options.on_state = [&](const hil::PlantState& s, const hdds::SampleInfo& info) {
+    if (!recording->write(ch_state, &s, info) && !recording->error().empty()) on_write_error();
+  };
+  options.on_output = [&](const hil::ActuatorOutput& s, const hdds::SampleInfo& info) {
+    if (!recording->write(ch_output, &s, info) && !recording->error().empty()) on_write_error();
+  };
+  options.on_diagnostics = [&](const hil::ControllerDiagnostics& s, const hdds::SampleInfo& info) {
+    if (!recording->write(ch_diagnostics, &s, info) && !recording->error().empty()) {
+      on_write_error();
+    }
+  };
+  if (ro.barrier) {
+    options.step_ready = [&](std::uint64_t step) {
+      for (const auto& w : written) {
+        if (w.load() < static_cast<std::int64_t>(step)) return false;
+      }
+      return true;
+    };
+  }
+  try {
+    recorder = std::make_unique<launcher::Recorder>(*runtime, scenario, ro.out, options);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hil-monitor record: %s\n", e.what());
+    recording->close();
+    runtime.reset();
+    return common::kExitFailure;
+  }
+  poll_target.store(recorder.get());
+
+  // The other topics. A gated topic's sample of this run marks its step written, then lets the
+  // recorder complete the steps that waited for it.
+  auto& participant = runtime->participant();
+  auto tap = [&](std::size_t channel, int gate) {
+    return [&, channel, gate](const auto& sample, const hdds::SampleInfo& info) {
+      if (!recording->write(channel, &sample, info)) {
+        if (!recording->error().empty()) on_write_error();
+        return;
+      }
+      if (gate < 0 || sample.stamp().run_id() != run_id) return;
+      auto& w = written[static_cast<std::size_t>(gate)];
+      const auto step = static_cast<std::int64_t>(sample.stamp().step());
+      if (step > w.load()) w.store(step);
+      if (auto* r = poll_target.load()) r->poll();
+    };
+  };
+  auto untimed = [&](std::size_t channel) {
+    return [&, channel](const auto& sample, const hdds::SampleInfo& info) {
+      if (!recording->write(channel, &sample, info) && !recording->error().empty()) {
+        on_write_error();
+      }
+    };
+  };
+  const auto depth = common::kRealtimeDataDepth;
+  auto tick_reader = participant.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
+      topics::kTick, qos(hdds::per_step_qos(depth)), tap(ch_tick, kGateTick));
+  auto command_reader =
+      participant.make_reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
+          topics::kActuatorCommand, qos(hdds::per_step_qos(depth)), tap(ch_command, kGateCommand));
+  auto reference_reader = participant.make_reader<hil::Reference, hil::ReferencePubSubType>(
+      topics::kReference, qos(hdds::per_step_qos(depth)), tap(ch_reference, kGateReference));
+  auto control_reader = participant.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
+      topics::kControl, qos(hdds::per_step_qos(64)), untimed(ch_control));
+  auto ack_reader = participant.make_reader<hil::StepAck, hil::StepAckPubSubType>(
+      topics::kAck, qos(hdds::per_step_qos(depth)), untimed(ch_ack));
+  auto status_reader =
+      participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
+          topics::kStatus, qos(hdds::status_qos(64)), untimed(ch_status));
+  auto config_reader = participant.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(
+      topics::kRunConfig, hdds::durable_qos(), untimed(ch_config));
+
+  // In the barrier, the gated readers must be matched before READY (Recorder::run), or the first
+  // samples would never reach them and step 0 would wait for ever.
+  int status = common::kExitOk;
+  std::string error;
+  if (ro.barrier) {
+    struct Wait {
+      const char* topic;
+      std::function<bool(std::chrono::milliseconds)> matched;
+    };
+    const Wait waits[] = {
+        {topics::kTick, [&](auto t) { return tick_reader.wait_for_matched(1, t); }},
+        {topics::kActuatorCommand, [&](auto t) { return command_reader.wait_for_matched(1, t); }},
+        {topics::kReference, [&](auto t) { return reference_reader.wait_for_matched(1, t); }},
+    };
+    const auto deadline = std::chrono::steady_clock::now() + timing.match_timeout;
+    for (const auto& wait : waits) {
+      while (!wait.matched(std::chrono::milliseconds(50))) {
+        if (common::Shutdown::requested() || runtime->ended() ||
+            std::chrono::steady_clock::now() >= deadline) {
+          error = "no writer of " + std::string(wait.topic) + " within " +
+                  fmt::format("{:g}", timing.match_timeout.count() / 1000.0) + " s";
+          status = common::Shutdown::requested() ? common::kExitInterrupted : common::kExitFailure;
+          break;
+        }
+      }
+      if (!error.empty()) break;
+    }
+    if (!error.empty() && !common::Shutdown::requested()) runtime->fail("record: " + error);
+  }
+
+  std::atomic<bool> done{false};
+  std::atomic<bool> duration_reached{false};
+  std::thread worker;
+  if (error.empty()) {
+    worker = std::thread([&] {
+      status = recorder->run(timing.match_timeout, error);
+      done.store(true);
+    });
+    // The main thread: --duration-s, and the time series flushed once a second so the file grows
+    // visibly while recording.
+    auto next_flush = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (!done.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (ro.duration_s > 0 && !duration_reached.load() &&
+          static_cast<double>(common::monotonic_ns() - found_ns) * 1e-9 >= ro.duration_s) {
+        duration_reached.store(true);
+        common::Shutdown::request(0);  // ends wait_for_end like a signal; told apart below
+      }
+      if (std::chrono::steady_clock::now() >= next_flush) {
+        recorder->flush();
+        next_flush += std::chrono::seconds(1);
+      }
+    }
+    worker.join();
+  }
+  // Outside the barrier, the last step's samples may still be on their way when TICK_STOP comes:
+  // wait (bounded) until every step is resolved or nothing came for 200 ms.
+  if (!ro.barrier && status == common::kExitOk && !duration_reached.load()) {
+    const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    std::uint64_t seen = recorder->next_step();
+    auto quiet_since = std::chrono::steady_clock::now();
+    while (recorder->next_step() < recorder->steps_expected() &&
+           std::chrono::steady_clock::now() < limit &&
+           std::chrono::steady_clock::now() - quiet_since < std::chrono::milliseconds(200)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (recorder->next_step() != seen) {
+        seen = recorder->next_step();
+        quiet_since = std::chrono::steady_clock::now();
+      }
+    }
+  }
+  poll_target.store(nullptr);
+  recorder->close();
+  recording->close();
+  const std::string mcap_error = recording->error();
+
+  const bool interrupted = status == common::kExitInterrupted && !duration_reached.load();
+  const bool complete = recorder->complete();
+  std::string end_reason;
+  if (!mcap_error.empty()) {
+    end_reason = "failed: " + mcap_error;
+  } else if (duration_reached.load()) {
+    end_reason = "duration";
+  } else if (interrupted) {
+    end_reason = "interrupted";
+  } else if (status == common::kExitOk) {
+    end_reason = "completed";
+  } else {
+    end_reason = "failed" + (error.empty() ? std::string() : ": " + error);
+  }
+  const std::uint64_t expected_steps = recorder->steps_expected();
+  const std::uint64_t recorded = recorder->steps_recorded();
+  // Missing: every step of a finished run without its row; of a run left early, the steps given up
+  // before the point where the recording stopped.
+  const std::uint64_t missing =
+      status == common::kExitOk && !duration_reached.load() && end_reason == "completed"
+          ? expected_steps - recorded
+          : recorder->next_step() - recorded;
+  const std::int64_t tick0 = recorder->tick0_ns();
+  const std::int64_t last = recorder->last_step_ns();
+  const double wall_time_s =
+      last > 0 ? static_cast<double>(last - (tick0 > 0 ? tick0 : found_ns)) * 1e-9 : 0.0;
+  nlohmann::json m = recorder->metrics().finish(wall_time_s, complete, end_reason);
+  m["mode"] = "hil-monitor record";
+  m["recorder"] = ro.name;
+  m["barrier"] = ro.barrier;
+  m["run_id"] = fmt::format("{:016x}", run_id);
+  m["domain_id"] = node_options.common.domain_id;
+  m["clock_mode"] = config.mode() == hil::CLOCK_MODE_REALTIME ? "realtime" : "lockstep";
+  m["steps_expected"] = expected_steps;
+  m["steps_recorded"] = recorded;
+  m["steps_missing"] = missing;
+  m["samples_per_topic"] = recording->samples_per_topic();
+  m["mcap_file"] = kMcapName;
+  m["mcap_messages"] = recording->messages();
+  m["mcap_chunks"] = recording->chunks();
+  m["rejected_samples"] = recorder->rejected();
+  m["max_rss_kb"] = self_vm_hwm_kb();
+  std::string final_error;
+  if (mcap_error.empty()) {
+    fs::rename(mcap_part, mcap_path, ec);
+    if (ec) final_error = mcap_part + ": cannot rename to " + mcap_path + ": " + ec.message();
+  } else {
+    final_error = mcap_error;
+  }
+  try {
+    common::write_file_atomic(ro.out + "/metrics.json", m.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    if (final_error.empty()) final_error = e.what();
+  }
+  std::fprintf(stderr,
+               "hil-monitor record: %s: run %016llx %s, %llu of %llu steps recorded, %llu "
+               "missing, %llu MCAP messages (%s)\n",
+               ro.out.c_str(), static_cast<unsigned long long>(run_id), end_reason.c_str(),
+               static_cast<unsigned long long>(recorded),
+               static_cast<unsigned long long>(expected_steps),
+               static_cast<unsigned long long>(missing),
+               static_cast<unsigned long long>(recording->messages()),
+               ro.barrier ? "in the barrier" : "best effort");
+  if (!final_error.empty()) std::fprintf(stderr, "hil-monitor record: %s\n", final_error.c_str());
+
+  int exit_status = status;
+  if (duration_reached.load() && status == common::kExitInterrupted) exit_status = common::kExitOk;
+  if (!final_error.empty() && exit_status == common::kExitOk) exit_status = common::kExitFailure;
+  common::exit_if_teardown_hangs(exit_status);
+  // The participant first: its readers are deleted, so no callback runs into what follows.
+  tick_reader = {};
+  command_reader = {};
+  reference_reader = {};
+  control_reader = {};
+  ack_reader = {};
+  status_reader = {};
+  config_reader = {};
+  runtime.reset();
+  recorder.reset();
+  recording.reset();
+  return exit_status;
+}
+
+}  // namespace
+
+Command add_record_command(CLI::App& app, const common::NodeOptions& options) {
+  auto ro = std::make_shared<RecordOptions>();
+  Command command;
+  auto* sub = app.add_subcommand(
+      "record",
+      "record a live run: a run folder in hil-sim's format and an MCAP file with the IDL schemas "
+      "(docs/monitor-record.md)");
+  sub->add_option("--out,-o", ro->out, "run folder to write (created; must be empty or new)")
+      ->required();
+  sub->add_flag("--barrier", ro->barrier,
+                "take part in the lockstep barrier (start the run with hil-run --expect NAME): "
+                "nothing is lost; otherwise best effort, and missing steps are counted");
+  sub->add_option("--name", ro->name, "participant name in the barrier")
+      ->check([](const std::string& name) -> std::string {
+        if (name.empty() || name.size() > 31) return "a participant name has 1 to 31 characters";
+        return "";
+      })
+      ->capture_default_str();
+  sub->add_option("--duration-s", ro->duration_s,
+                  "stop after this long (0 = at the end of the run); in the barrier, leaving "
+                  "early ends the run")
+      ->check(CLI::Range(0.0, 1e7));
+  sub->add_option("--wait-s", ro->wait_s, "how long to wait for a run (its configuration)")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  sub->add_flag("--force", ro->force, "record into an existing non-empty folder");
+  command.subcommand = sub;
+  command.run = [&options, ro] { return run_record(options, *ro); };
   return command;
 }
 

@@ -22,8 +22,11 @@ namespace {
 namespace mcap = hil::monitor::mcap;
 
 std::string read_file(const std::string& path) {
+  // Sized read (istreambuf_iterator trips GCC 12's -Wnull-dereference at -O2).
+  std::string out(std::filesystem::file_size(path), '\0');
   std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  in.read(out.data(), static_cast<std::streamsize>(out.size()));
+  return out;
 }
 
 template <class T>

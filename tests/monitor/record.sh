@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# hil-monitor record against live runs (docs/monitor-record.md). DDS domains 210-220.
+#   record.sh barrier     hil-run --expect monitor, lockstep at full speed, recorded in the barrier:
+#                         timeseries.csv byte-identical to hil-sim's, every step 0..N-1 on every
+#                         per-step topic of the MCAP, the independent npm check passes
+#   record.sh besteffort  a recording outside the barrier of a full-speed run: it completes, every row
+#                         it wrote is hil-sim's, recorded + missing = steps; a --duration-s recording
+#                         closes a valid MCAP; --barrier against a run that does not expect it is refused
+#   record.sh badinput    a non-empty folder, an unwritable folder, no run within --wait-s: a clear
+#                         error, a non-zero exit, nothing written
+source "$(dirname "$0")/../distributed/lib.sh"
+part=${1:?part}
+CHECK_DIR="$HIL_SOURCE_DIR/tests/monitor/mcap-check"
+mon() { "$HIL_BIN/hil-monitor" --domain "$domain" "$@"; }
+
+mcap_check() {  # mcap_check RUN_DIR [check.js options]
+  [ -d "$CHECK_DIR/node_modules/@mcap/core" ] ||
+    fail "the npm packages of $CHECK_DIR are not installed (scripts/test.sh runs npm ci there)"
+  node "$CHECK_DIR/check.js" "$@" >"$WORK/check.out" 2>&1 || fail "mcap check of $1: $(cat "$WORK/check.out")"
+  cat "$WORK/check.out"
+}
+
+case "$part" in
+barrier)
+  domain=210
+  short_scenario "$WORK/s.toml" 4
+  run_sim "$WORK/s.toml" "$WORK/sim"
+  steps=$(rows "$WORK/sim/timeseries.csv")
+  start run "$HIL_BIN/hil-run" "$WORK/s.toml" --out "$WORK/run" --no-figures --quiet \
+    --domain "$domain" --expect monitor
+  run_pid=$LAST_PID
+  start rec "$HIL_BIN/hil-monitor" --domain "$domain" record --barrier --out "$WORK/rec" --wait-s 30
+  rec_pid=$LAST_PID
+  wait_exit "$rec_pid" 150
+  rec_status=$EXIT_STATUS
+  wait_exit "$run_pid" 60
+  [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/run.out")"
+  [ "$rec_status" -eq 0 ] || fail "record exit $rec_status: $(tail -n 20 "$WORK/rec.out")"
+  cmp "$WORK/sim/timeseries.csv" "$WORK/rec/timeseries.csv" ||
+    fail "the recorded timeseries.csv differs from hil-sim's"
+  cmp -s "$WORK/sim/scenario.toml" "$WORK/rec/scenario.toml" || fail "scenario.toml differs from hil-sim's"
+  m="$WORK/rec/metrics.json"
+  [ "$(jqr "$m" .steps_recorded)" = "$steps" ] && [ "$(jqr "$m" .steps_missing)" = 0 ] &&
+    [ "$(jqr "$m" .barrier)" = true ] && [ "$(jqr "$m" .complete)" = true ] &&
+    [ "$(jqr "$m" .end_reason)" = completed ] || fail "metrics.json: $(cat "$m")"
+  # The run's own metrics keys are the same as hil-sim's (same rows, same accumulator).
+  for key in tracking_rms_deg u_max_abs delta_total_variation_deg zeta_final dead_band_fraction; do
+    [ "$(jqr "$m" ".$key")" = "$(jqr "$WORK/sim/metrics.json" ".$key")" ] ||
+      fail "metrics.json $key: $(jqr "$m" ".$key"), hil-sim $(jqr "$WORK/sim/metrics.json" ".$key")"
+  done
+  # The clock waited for the monitor: it is in the run's barrier and acknowledged every step.
+  grep -q "required: .*monitor" "$WORK/run/clock.log" || fail "the clock did not require monitor: $(grep required "$WORK/run/clock.log")"
+  checked=$(mcap_check "$WORK/rec" --require-steps "$steps")
+  check_no_shm_leftovers
+  pass "record --barrier of a full-speed lockstep run: $steps steps, timeseries.csv identical to hil-sim's, every step in the MCAP; $checked"
+  ;;
+
+besteffort)
+  domain=211
+  short_scenario "$WORK/s.toml" 6
+  run_sim "$WORK/s.toml" "$WORK/sim"
+  steps=$(rows "$WORK/sim/timeseries.csv")
+  # The recorders wait for the run (bounded), so they see it from its start.
+  start rec "$HIL_BIN/hil-monitor" --domain "$domain" record --out "$WORK/rec" --wait-s 30
+  rec_pid=$LAST_PID
+  start short "$HIL_BIN/hil-monitor" --domain "$domain" record --out "$WORK/short" --wait-s 30 \
+    --name monitor2 --duration-s 2
+  short_pid=$LAST_PID
+  start refused "$HIL_BIN/hil-monitor" --domain "$domain" record --barrier --name monitor3 \
+    --out "$WORK/refused" --wait-s 30
+  refused_pid=$LAST_PID
+  start run "$HIL_BIN/hil-run" "$WORK/s.toml" --out "$WORK/run" --no-figures --quiet --domain "$domain"
+  run_pid=$LAST_PID
+  wait_exit "$refused_pid" 60
+  [ "$EXIT_STATUS" -eq 2 ] && grep -q "does not expect 'monitor3' in its barrier" "$WORK/refused.out" ||
+    fail "record --barrier against a run without --expect: exit $EXIT_STATUS: $(cat "$WORK/refused.out")"
+  [ ! -e "$WORK/refused" ] || fail "the refused recording left $WORK/refused: $(ls -A "$WORK/refused")"
+  wait_exit "$run_pid" 120
+  [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/run.out")"
+  wait_exit "$rec_pid" 30
+  [ "$EXIT_STATUS" -eq 0 ] || fail "record exit $EXIT_STATUS: $(tail -n 20 "$WORK/rec.out")"
+  wait_exit "$short_pid" 30
+  [ "$EXIT_STATUS" -eq 0 ] || fail "record --duration-s exit $EXIT_STATUS: $(tail -n 20 "$WORK/short.out")"
+  m="$WORK/rec/metrics.json"
+  recorded=$(jqr "$m" .steps_recorded)
+  missing=$(jqr "$m" .steps_missing)
+  [ "$(jqr "$m" .barrier)" = false ] && [ "$(jqr "$m" .end_reason)" = completed ] ||
+    fail "metrics.json: $(cat "$m")"
+  [ $((recorded + missing)) -eq "$steps" ] || fail "recorded $recorded + missing $missing != $steps steps"
+  [ "$(rows "$WORK/rec/timeseries.csv")" -eq "$recorded" ] || fail "rows != steps_recorded $recorded"
+  [ "$recorded" -gt 0 ] || fail "nothing recorded"
+  # Every row written is hil-sim's row of that step, byte for byte; none is guessed.
+  head -n 1 "$WORK/rec/timeseries.csv" | cmp -s - <(head -n 1 "$WORK/sim/timeseries.csv") || fail "header differs"
+  extra=$(comm -23 <(tail -n +2 "$WORK/rec/timeseries.csv" | sort) <(tail -n +2 "$WORK/sim/timeseries.csv" | sort) | head -n 3)
+  [ -z "$extra" ] || fail "rows that are not hil-sim's: $extra"
+  sort -n -c -t, -k1,1 <(tail -n +2 "$WORK/rec/timeseries.csv") || fail "rows not in step order"
+  checked=$(mcap_check "$WORK/rec")
+  # --duration-s: ended early, by itself, with a complete MCAP.
+  [ "$(jqr "$WORK/short/metrics.json" .end_reason)" = duration ] || fail "short: $(cat "$WORK/short/metrics.json")"
+  short_rows=$(rows "$WORK/short/timeseries.csv")
+  [ "$short_rows" -lt "$steps" ] || fail "the 2 s recording has all $steps rows: the run was too short to test --duration-s"
+  short_checked=$(mcap_check "$WORK/short")
+  check_no_shm_leftovers
+  pass "best-effort record of a full-speed run: $recorded rows recorded, $missing missing (of $steps), all rows hil-sim's; $checked; --duration-s 2: $short_rows rows, valid MCAP; --barrier refused"
+  ;;
+
+badinput)
+  domain=212
+  # A non-empty folder without --force: exit 2, names it, leaves it as it was.
+  mkdir -p "$WORK/full" && echo keep >"$WORK/full/notes.txt"
+  mon record --out "$WORK/full" --wait-s 1 >"$WORK/full.out" 2>&1
+  status=$?
+  [ "$status" -eq 2 ] && grep -q "$WORK/full: folder exists and is not empty" "$WORK/full.out" ||
+    fail "non-empty folder: exit $status: $(cat "$WORK/full.out")"
+  [ "$(ls -A "$WORK/full")" = notes.txt ] || fail "the non-empty folder changed: $(ls -A "$WORK/full")"
+  # An unwritable folder (below a regular file: root ignores permission bits): exit 1, named.
+  mon record --out "$WORK/full/notes.txt/sub" --wait-s 1 >"$WORK/unwritable.out" 2>&1
+  status=$?
+  [ "$status" -eq 1 ] && grep -q "$WORK/full/notes.txt/sub: cannot create the folder" "$WORK/unwritable.out" ||
+    fail "unwritable folder: exit $status: $(cat "$WORK/unwritable.out")"
+  # No run within --wait-s: exit 1, names the topic and the domain, the new folder is not left.
+  t0=$(now_ns)
+  mon record --out "$WORK/new" --wait-s 1 >"$WORK/norun.out" 2>&1
+  status=$?
+  [ "$status" -eq 1 ] && grep -q "no run configuration on hil/run/config within 1 s (is hil-clock running on domain $domain?)" "$WORK/norun.out" ||
+    fail "no run: exit $status: $(cat "$WORK/norun.out")"
+  [ "$(ms_since "$t0")" -lt 10000 ] || fail "no run: took $(ms_since "$t0") ms for --wait-s 1"
+  [ ! -e "$WORK/new" ] || fail "no run: $WORK/new was left behind"
+  # --force into a non-empty folder, but no run: its files stay as they were.
+  mon record --out "$WORK/full" --force --wait-s 1 >"$WORK/force.out" 2>&1
+  status=$?
+  [ "$status" -eq 1 ] && [ "$(ls -A "$WORK/full")" = notes.txt ] ||
+    fail "--force without a run: exit $status, folder $(ls -A "$WORK/full"): $(cat "$WORK/force.out")"
+  # A missing --out is a usage error.
+  mon record >"$WORK/noout.out" 2>&1
+  [ $? -eq 2 ] || fail "record without --out: $(cat "$WORK/noout.out")"
+  check_no_shm_leftovers
+  pass "record: non-empty folder (exit 2), unwritable folder (exit 1), no run within 1 s (exit 1, names topic and domain), nothing written"
+  ;;
+*)
+  fail "unknown part $part"
+  ;;
+esac
