@@ -151,6 +151,13 @@ TimeSeries parse_timeseries(std::istream& in, const std::string& path,
   std::size_t blank_line = 0;  // a blank line is only allowed at the end
   while (std::getline(in, line)) {
     ++line_no;
+    if (in.eof() && line_no > 1) {  // no newline after it: not a finished row
+      if (!line.empty()) {
+        ts.warning = at_line(path, line_no) + "last line has no newline (run still writing, or " +
+                     "cut off): left out";
+      }
+      break;
+    }
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line_no == 1) {
       if (line.empty()) throw InputError(at_line(path, 1) + "empty header line");
@@ -317,6 +324,7 @@ Run load_run(const std::string& dir) {
   const std::string csv = base + "timeseries.csv";
   if (!fs::exists(csv)) throw InputError(csv + ": missing (is " + dir + " a run folder?)");
   run.series = read_timeseries(csv, required_columns());
+  if (!run.series.warning.empty()) run.warnings.push_back(run.series.warning);
   const std::string metrics = base + "metrics.json";
   if (fs::exists(metrics)) {
     run.metrics = read_metrics(metrics);

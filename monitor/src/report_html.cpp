@@ -360,8 +360,8 @@ std::string render_html(const std::vector<Run>& runs, const Options& options) {
   h += "</table>\n";
 
   // Scenario: where the runs differ, then the headline keys.
-  h += "<h2>Scenario</h2>\n";
   if (runs.size() > 1) {
+    h += "<h2>Scenario differences</h2>\n";
     const auto keys = differing_keys(runs);
     if (keys.empty()) {
       h += "<p>The runs' scenario files have the same keys and values.</p>\n";
@@ -382,6 +382,15 @@ std::string render_html(const std::vector<Run>& runs, const Options& options) {
       h += "</table>\n";
     }
   }
+  // Figures.
+  h += "<h2>Figures</h2>\n";
+  for (const PageFigure& f : make_figures(runs, options.max_points)) {
+    h += "<figure id=\"" + f.id + "\">\n" + svg::render(f.plot, f.id + "-svg") + "<figcaption>" +
+         escape(f.caption) + "</figcaption>\n</figure>\n";
+  }
+
+  // The headline scenario keys of every run, after the figures they explain.
+  h += "<h2>Scenario keys</h2>\n";
   h += "<table class=\"headline\">\n<tr><th>key</th>";
   for (const Run& run : runs) h += "<th class=\"run\">" + escape(run.label) + "</th>";
   h += "</tr>\n";
@@ -397,13 +406,6 @@ std::string render_html(const std::vector<Run>& runs, const Options& options) {
     h += "</tr>\n";
   }
   h += "</table>\n";
-
-  // Figures.
-  h += "<h2>Figures</h2>\n";
-  for (const PageFigure& f : make_figures(runs, options.max_points)) {
-    h += "<figure id=\"" + f.id + "\">\n" + svg::render(f.plot, f.id + "-svg") + "<figcaption>" +
-         escape(f.caption) + "</figcaption>\n</figure>\n";
-  }
 
   // The scenario files themselves (folded: not printed).
   h += "<h2>Scenario files</h2>\n";

@@ -11,9 +11,18 @@ window=(--set run.duration_s=$DUR --set run.eval_start_s=1 --set run.eval_end_s=
 ex9="$SCENARIOS/example9-deadzone.toml"
 started=$(now_ns)
 
-# Scheme 1, distributed.
-start launcher "$HIL_BIN/hil-run" "$ex9" --out "$WORK/dds" --no-figures --quiet "${window[@]}"
-wait_exit "$LAST_PID" 90
+# Scheme 1, distributed, paced to real time so that it can be reported on while it runs.
+start launcher "$HIL_BIN/hil-run" "$ex9" --out "$WORK/dds" --no-figures --quiet --rtf 1 "${window[@]}"
+launcher=$LAST_PID
+wait_until 60 rows_at_least "$WORK/dds/timeseries.csv" 300 ||
+  fail "the run did not start: $(tail -n 20 "$WORK/launcher.out")"
+timeout 60 "$HIL_BIN/hil-monitor" report "$WORK/dds" --out "$WORK/live.html" >"$WORK/live.out" 2>"$WORK/live.err" ||
+  fail "report of the live run: exit $? ($(cat "$WORK/live.err"))"
+alive "$launcher" || fail "the run ended before the live report: raise its duration"
+[ "$(grep -c '<svg' "$WORK/live.html")" -eq 4 ] || fail "live report: not 4 figures"
+live_rows=$(sed -nE 's|.*<td class="num">([0-9]+)</td><td class="num">0 – .*|\1|p' "$WORK/live.html" | head -1)
+log "live report: $live_rows rows; $(tr '\n' ' ' <"$WORK/live.err")"
+wait_exit "$launcher" 90
 [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/launcher.out")"
 [ "$(jqr "$WORK/dds/metrics.json" .mode)" = distributed ] || fail "hil-run: not a distributed run"
 # Scheme 2, in process.
@@ -169,8 +178,10 @@ assert drawn > h // 2, "nearly blank"
 PY
 
 # Bad input: exit 2, the file (and line or key) named, no page.
+nbad=0
 bad() {  # bad EXPECTED_MESSAGE_REGEX ARGS...
   local want=$1
+  nbad=$((nbad + 1))
   shift
   rm -f "$WORK/bad/report.html" "$WORK/bad/report.html.tmp"
   rep "$@" --out "$WORK/bad/report.html" >"$WORK/bad.out" 2>"$WORK/bad.err"
@@ -194,6 +205,7 @@ bad "bad_key/metrics.json: key 'tracking_rms_deg': expected a number" "$WORK/bad
 bad "--label given 1 time\(s\) for 2 run\(s\)" "$WORK/sim" "$WORK/dds" --label one
 # The bad run among good ones still writes nothing; and several runs need --out.
 bad "short_row/timeseries.csv:50:" "$WORK/sim" "$WORK/short_row"
+nbad=$((nbad + 2))
 rep "$WORK/sim" "$WORK/dds" >/dev/null 2>"$WORK/noout.err"
 [ $? -eq 2 ] && grep -q "give --out FILE" "$WORK/noout.err" || fail "several runs without --out: $(cat "$WORK/noout.err")"
 # Default output of a bad single run: nothing in the folder.
@@ -202,4 +214,4 @@ rep "$WORK/short_row" >/dev/null 2>&1
 
 check_no_orphans "$WORK/dds/metrics.json"
 check_no_shm_leftovers
-pass "hil-monitor report: 2 runs (hil-run scheme 1, hil-sim scheme 2) -> $(wc -c <"$WORK/out/report.html") bytes, 4 figures, $(tail -n 1 "$WORK/rep.out"); 9 bad inputs exit 2; $(ms_since "$started") ms"
+pass "hil-monitor report: 2 runs (hil-run scheme 1, hil-sim scheme 2) -> $(wc -c <"$WORK/out/report.html") bytes, 4 figures, $(tail -n 1 "$WORK/rep.out"); live report at $live_rows rows; $nbad bad inputs exit 2; $(ms_since "$started") ms"

@@ -218,3 +218,14 @@ TEST(ReportLabels, FromMetricsThenFolderToSeparate) {
   same[1].dir = "y/run";
   EXPECT_EQ(r::make_labels(same, {}), (std::vector<std::string>{"run (run) #1", "run (run) #2"}));
 }
+
+TEST(ReportCsv, UnterminatedLastLineIsLeftOutWithAWarning) {
+  // A live run streams rows: the last one may be half written.
+  const auto ts = parse("a,b\n1,2\n3,");
+  EXPECT_EQ(ts.rows(), 1u);
+  EXPECT_EQ(ts.warning,
+            "run/timeseries.csv:3: last line has no newline (run still writing, or cut off): left "
+            "out");
+  EXPECT_TRUE(parse("a,b\n1,2\n").warning.empty());
+  EXPECT_EQ(error_of("a,b\n1"), "run/timeseries.csv:2: no data rows after the header");
+}

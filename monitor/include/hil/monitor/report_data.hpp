@@ -26,6 +26,7 @@ struct TimeSeries {
   std::string path;
   std::vector<std::string> names;
   std::vector<std::vector<double>> columns;  // columns[c][row]
+  std::string warning;                       // set if an unterminated last line was left out
   std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
   // nullptr if there is no such column.
   const std::vector<double>* column(const std::string& name) const;
@@ -34,7 +35,9 @@ struct TimeSeries {
 // Parses the CSV text of `path` (used in messages). Every row must have the header's column count
 // and every field must be a number (to_chars' shortest form, or any decimal/exponent form; "nan",
 // "inf" are accepted because a diverging run may write them). `required` columns must exist.
-// Throws InputError "path:LINE: ..." on the first bad row.
+// Throws InputError "path:LINE: ..." on the first bad row. A last line without its newline is a
+// row still being written (a live run: rows stream to disk) or cut off by a kill: it is left out
+// and `warning` says so, instead of failing the report of a run in progress.
 TimeSeries parse_timeseries(std::istream& in, const std::string& path,
                             const std::vector<std::string>& required = {});
 TimeSeries read_timeseries(const std::string& path, const std::vector<std::string>& required = {});
