@@ -5,6 +5,7 @@
 // key; nothing is written), 1 the page could not be written.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,12 @@ int run_report(const ReportArgs& args) {
         return common::kExitUsage;
       }
       out = args.dirs[0] + (args.dirs[0].back() == '/' ? "" : "/") + "report.html";
+    }
+    const auto parent = std::filesystem::path(out).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent)) {
+      std::fprintf(stderr, "hil-monitor report: --out %s: folder %s does not exist\n", out.c_str(),
+                   parent.c_str());
+      return common::kExitUsage;
     }
     for (const std::string& dir : args.dirs) runs.push_back(r::load_run(dir));
     const auto labels = r::make_labels(runs, args.labels);

@@ -205,7 +205,9 @@ bad "bad_key/metrics.json: key 'tracking_rms_deg': expected a number" "$WORK/bad
 bad "--label given 1 time\(s\) for 2 run\(s\)" "$WORK/sim" "$WORK/dds" --label one
 # The bad run among good ones still writes nothing; and several runs need --out.
 bad "short_row/timeseries.csv:50:" "$WORK/sim" "$WORK/short_row"
-nbad=$((nbad + 2))
+rep "$WORK/sim" --out "$WORK/no/such/folder/r.html" >/dev/null 2>"$WORK/nodir.err"
+[ $? -eq 2 ] && grep -q "folder $WORK/no/such/folder does not exist" "$WORK/nodir.err" || fail "--out in a missing folder: $(cat "$WORK/nodir.err")"
+nbad=$((nbad + 3))
 rep "$WORK/sim" "$WORK/dds" >/dev/null 2>"$WORK/noout.err"
 [ $? -eq 2 ] && grep -q "give --out FILE" "$WORK/noout.err" || fail "several runs without --out: $(cat "$WORK/noout.err")"
 # Default output of a bad single run: nothing in the folder.
