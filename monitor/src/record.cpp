@@ -56,6 +56,8 @@ namespace hdds = common::dds;
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
 constexpr const char* kMcapName = "recording.mcap";
+// How long the barrier recorder waits between creating its readers and saying READY.
+constexpr std::chrono::milliseconds kAnnouncementSettle{500};
 // What a recording writes into DIR (and, with --force, replaces).
 constexpr const char* kOutputs[] = {"scenario.toml", "timeseries.csv", "metrics.json", kMcapName};
 
@@ -489,9 +491,18 @@ int run_record(const common::NodeOptions& cli, const RecordOptions& ro) {
       topics::kControl, qos(hdds::per_step_qos(64)), untimed(ch_control));
   auto ack_reader = participant.make_reader<hil::StepAck, hil::StepAckPubSubType>(
       topics::kAck, qos(hdds::per_step_qos(depth)), untimed(ch_ack));
+  // Our own status is left out: it reaches this reader in our heartbeat thread (intra-process
+  // delivery), which must never wait for the recording (a slow disk would stop our heartbeat, and
+  // the clock would declare us lost).
+  const auto own_prefix = participant.native()->guid().guidPrefix;
   auto status_reader =
       participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-          topics::kStatus, qos(hdds::status_qos(64)), untimed(ch_status));
+          topics::kStatus, qos(hdds::status_qos(64)),
+          [&, own_prefix, record_status = untimed(ch_status)](const hil::ParticipantStatus& s,
+                                                              const hdds::SampleInfo& info) {
+            if (info.sample_identity.writer_guid().guidPrefix == own_prefix) return;
+            record_status(s, info);
+          });
   auto config_reader = participant.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(
       topics::kRunConfig, hdds::durable_qos(), untimed(ch_config));
 
@@ -523,6 +534,13 @@ int run_record(const common::NodeOptions& cli, const RecordOptions& ro) {
       if (!error.empty()) break;
     }
     if (!error.empty() && !common::Shutdown::requested()) runtime->fail("record: " + error);
+    // Our readers are matched on our side at once (the writers were discovered long ago), but a
+    // writer delivers only to readers it has matched itself, once our endpoint announcement has
+    // reached and been processed by its participant; a sample of step 0 sent before that is lost
+    // and the barrier stalls (seen once under load: "no acknowledgement from monitor"). Fast DDS
+    // shows that match only on the writer's side, so the recorder gives the announcements time
+    // before READY. A stopgap: the nodes should wait for every reader the run expects (report).
+    if (error.empty()) common::Shutdown::wait_for(kAnnouncementSettle);
   }
 
   std::atomic<bool> done{false};

@@ -8,6 +8,7 @@
 #                         closes a valid MCAP; --barrier against a run that does not expect it is refused
 #   record.sh badinput    a non-empty folder, an unwritable folder, no run within --wait-s: a clear
 #                         error, a non-zero exit, nothing written
+#   record.sh memory      the recorder's peak RSS does not grow with the run's length (it streams)
 source "$(dirname "$0")/../distributed/lib.sh"
 part=${1:?part}
 CHECK_DIR="$HIL_SOURCE_DIR/tests/monitor/mcap-check"
@@ -136,6 +137,33 @@ badinput)
   [ $? -eq 2 ] || fail "record without --out: $(cat "$WORK/noout.out")"
   check_no_shm_leftovers
   pass "record: non-empty folder (exit 2), unwritable folder (exit 1), no run within 1 s (exit 1, names topic and domain), nothing written"
+  ;;
+memory)
+  # Streaming: the recorder's peak RSS (VmHWM, in metrics.json) does not grow with the run's length.
+  # 5 s and 15 s of Example 9 at 1 kHz in the barrier: the MCAP grows by about 11 MB; a recorder
+  # that kept it in memory would grow as much, the bound allows 4 MB (one 1 MiB chunk, allocator).
+  for d in 5 15; do
+    domain=$((212 + d / 5))  # 213, 215
+    short_scenario "$WORK/s$d.toml" "$d"
+    start run$d "$HIL_BIN/hil-run" "$WORK/s$d.toml" --out "$WORK/run$d" --no-figures --quiet \
+      --domain "$domain" --expect monitor
+    run_pid=$LAST_PID
+    start rec$d "$HIL_BIN/hil-monitor" --domain "$domain" record --barrier --out "$WORK/rec$d" --wait-s 30
+    rec_pid=$LAST_PID
+    wait_exit "$rec_pid" 200
+    [ "$EXIT_STATUS" -eq 0 ] || fail "record $d s: exit $EXIT_STATUS: $(tail -n 20 "$WORK/rec$d.out")"
+    wait_exit "$run_pid" 60
+    [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run $d s: exit $EXIT_STATUS: $(tail -n 20 "$WORK/run$d.out")"
+    [ "$(jqr "$WORK/rec$d/metrics.json" .steps_recorded)" = $((d * 1000)) ] || fail "$d s: $(cat "$WORK/rec$d/metrics.json")"
+  done
+  rss5=$(jqr "$WORK/rec5/metrics.json" .max_rss_kb)
+  rss15=$(jqr "$WORK/rec15/metrics.json" .max_rss_kb)
+  mcap5=$(stat -c %s "$WORK/rec5/recording.mcap")
+  mcap15=$(stat -c %s "$WORK/rec15/recording.mcap")
+  [ $((mcap15 - mcap5)) -gt $((8 * 1024 * 1024)) ] || fail "the 15 s MCAP ($mcap15 B) is not much larger than the 5 s one ($mcap5 B)"
+  [ "$rss15" -le $((rss5 + 4096)) ] || fail "peak RSS grows with the run: $rss5 kB (5 s) -> $rss15 kB (15 s)"
+  check_no_shm_leftovers
+  pass "record memory: peak RSS $rss5 kB (5 s, MCAP $mcap5 B) and $rss15 kB (15 s, MCAP $mcap15 B)"
   ;;
 *)
   fail "unknown part $part"
