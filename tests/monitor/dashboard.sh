@@ -36,8 +36,10 @@ browser_ready() { [ -f "$WORK/browser-ready" ] || exited "$browser"; }
 wait_until 60 browser_ready || fail "Chromium did not start in 60 s: $(cat "$WORK/browser.out")"
 [ -f "$WORK/browser-ready" ] || fail "browser: $(cat "$WORK/browser.out")"
 
+# HIL_DASHBOARD_RUN_S: a longer run (the figure script uses 40 s, so the run is still going when the
+# picture is taken 12 s in, even on a loaded machine).
 start launcher "$HIL_BIN/hil-run" "$SCENARIOS/example9-deadzone.toml" --rtf 1 --out "$WORK/run" \
-  --no-figures --quiet --domain "$domain"
+  --set "run.duration_s=${HIL_DASHBOARD_RUN_S:-20}" --no-figures --quiet --domain "$domain"
 launcher=$LAST_PID
 wait_until 30 rows_at_least "$WORK/run/timeseries.csv" 200 ||
   fail "the run did not start: $(tail -n 20 "$WORK/launcher.out")"
