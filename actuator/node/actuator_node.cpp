@@ -47,12 +47,15 @@ class ActuatorNode {
 
   bool wait_for_peers(std::chrono::milliseconds timeout) {
     std::size_t readers = 1;  // the plant, and the recorder if it is in the barrier
+    // Reliable readers only: a best-effort observer (hil-monitor) matching first must not make
+    // this node READY before a consumer of the run is matched (it would lose step 0).
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) ++readers;
     }
     return rt_.wait_until(
         [&] {
-          return output_writer_.matched_count() >= readers && command_reader_.matched_count() >= 1;
+          return output_writer_.matched_reliable_count() >= readers &&
+                 command_reader_.matched_count() >= 1;
         },
         timeout);
   }

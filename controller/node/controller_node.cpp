@@ -58,11 +58,13 @@ class ControllerNode {
       if (name.to_string() == names::kRecorder) recorder = true;
     }
     // The actuator reads the commands; the recorder reads the diagnostics (they carry u and
-    // gamma_d).
+    // gamma_d). Reliable readers only: a best-effort observer (hil-monitor)
+    // matching first must not make this node READY before a consumer of the run is matched.
     return rt_.wait_until(
         [&] {
-          return command_writer_.matched_count() >= 1 && state_reader_.matched_count() >= 1 &&
-                 (!recorder || diagnostics_writer_.matched_count() >= 1);
+          return command_writer_.matched_reliable_count() >= 1 &&
+                 state_reader_.matched_count() >= 1 &&
+                 (!recorder || diagnostics_writer_.matched_reliable_count() >= 1);
         },
         timeout);
   }

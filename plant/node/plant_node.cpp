@@ -51,6 +51,8 @@ class PlantNode {
   }
 
   // Readers of PlantState in this run: the controller, and the recorder if it is in the barrier.
+  // Reliable readers only: a best-effort observer (hil-monitor) matching first must not make
+  // this node READY before a consumer of the run is matched (it would lose step 0).
   bool wait_for_peers(std::chrono::milliseconds timeout) {
     std::size_t readers = 1;
     for (const auto& name : rt_.run_config().required()) {
@@ -58,7 +60,8 @@ class PlantNode {
     }
     return rt_.wait_until(
         [&] {
-          return state_writer_.matched_count() >= readers && output_reader_.matched_count() >= 1;
+          return state_writer_.matched_reliable_count() >= readers &&
+                 output_reader_.matched_count() >= 1;
         },
         timeout);
   }

@@ -89,6 +89,19 @@ std::size_t WriterCore::matched_count() const {
   return matched_;
 }
 
+std::size_t WriterCore::matched_reliable_count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!is_reliable_reader_) return matched_;
+  std::size_t count = 0;
+  for (const auto& reader : matched_readers_) count += is_reliable_reader_(reader) ? 1 : 0;
+  return count;
+}
+
+void WriterCore::set_reliable_reader_lookup(IsReliableReader lookup) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  is_reliable_reader_ = std::move(lookup);
+}
+
 bool WriterCore::wait_for_acknowledgments(std::chrono::milliseconds timeout) {
   auto* writer = writer_.load();
   return writer != nullptr &&
@@ -106,6 +119,12 @@ void WriterCore::on_publication_matched(fdds::DataWriter* /*writer*/,
   {
     std::lock_guard<std::mutex> lock(mutex_);
     matched_ = info.current_count > 0 ? static_cast<std::size_t>(info.current_count) : 0;
+    const auto reader = eprosima::fastrtps::rtps::iHandle2GUID(info.last_subscription_handle);
+    if (info.current_count_change > 0) {
+      matched_readers_.insert(reader);
+    } else if (info.current_count_change < 0) {
+      matched_readers_.erase(reader);
+    }
     if (info.current_count_change < 0) {
       callback = on_reader_lost_;
     }

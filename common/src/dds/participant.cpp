@@ -41,8 +41,11 @@ Participant::Participant(const TransportOptions& transport, int domain_id, const
   const fdds::DomainParticipantQos qos = participant_qos(transport, name);  // throws on bad options
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   configure_library_once();
-  // No participant-level listener (the 2.9.1 listener routing bug): statuses go to the endpoints.
-  participant_ = factory->create_participant(domain_id, qos, nullptr, fdds::StatusMask::none());
+  // The participant-level listener takes discovery callbacks only (StatusMask::none(): the 2.9.1
+  // listener routing bug), so statuses go to the endpoints. It is installed at creation, so that
+  // no reader discovered before a writer exists is missed.
+  participant_ =
+      factory->create_participant(domain_id, qos, reader_book_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw std::runtime_error("transport profile '" + transport.profile +
                              "': Fast DDS could not create participant '" + name + "' on domain " +
@@ -57,6 +60,31 @@ Participant::Participant(const TransportOptions& transport, int domain_id, const
     throw std::runtime_error("participant '" + name +
                              "': could not create its publisher/subscriber");
   }
+}
+
+void Participant::ReaderBook::on_subscriber_discovery(
+    fdds::DomainParticipant* /*participant*/,
+    eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto& reader = info.info;
+  switch (info.status) {
+    case Status::DISCOVERED_READER:
+    case Status::CHANGED_QOS_READER:
+      reliable_[reader.guid()] = reader.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
+      break;
+    case Status::REMOVED_READER:
+      reliable_.erase(reader.guid());
+      break;
+  }
+}
+
+bool Participant::ReaderBook::is_reliable(const eprosima::fastrtps::rtps::GUID_t& reader) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = reliable_.find(reader);
+  // A reader of this participant's own process (intraprocess) is announced too; one not (yet)
+  // announced is not counted.
+  return it != reliable_.end() && it->second;
 }
 
 Participant::~Participant() {
@@ -142,6 +170,10 @@ std::shared_ptr<detail::WriterCore> Participant::create_writer(const std::string
   std::lock_guard<std::mutex> lock(mutex_);
   fdds::Topic* dds_topic = topic_for(topic, std::move(type), qos);
   auto core = std::make_shared<detail::WriterCore>(topic);
+  core->set_reliable_reader_lookup(
+      [book = reader_book_](const eprosima::fastrtps::rtps::GUID_t& reader) {
+        return book->is_reliable(reader);
+      });
   fdds::StatusMask mask = fdds::StatusMask::publication_matched();
   mask << fdds::StatusMask::liveliness_lost() << fdds::StatusMask::offered_incompatible_qos();
   fdds::DataWriterQos writer_settings = writer_qos(qos);

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -76,6 +77,11 @@ class WriterCore final : public eprosima::fastdds::dds::DataWriterListener {
   bool write(void* sample);
   bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout);
   std::size_t matched_count() const;
+  // Matched readers that asked for RELIABLE delivery (as their discovery data said). A best-effort
+  // observer (hil-monitor) matches the writer too, and must not count as a consumer of the run.
+  std::size_t matched_reliable_count() const;
+  using IsReliableReader = std::function<bool(const eprosima::fastrtps::rtps::GUID_t&)>;
+  void set_reliable_reader_lookup(IsReliableReader lookup);
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout);
   void set_on_reader_lost(PeerLostCallback callback);
   std::uint64_t liveliness_lost_count() const { return liveliness_lost_.load(); }
@@ -96,6 +102,8 @@ class WriterCore final : public eprosima::fastdds::dds::DataWriterListener {
   mutable std::mutex mutex_;
   std::condition_variable matched_changed_;
   std::size_t matched_ = 0;
+  std::set<eprosima::fastrtps::rtps::GUID_t> matched_readers_;
+  IsReliableReader is_reliable_reader_;
   PeerLostCallback on_reader_lost_;
   std::atomic<std::uint64_t> liveliness_lost_{0};
   std::atomic<std::uint64_t> incompatible_qos_{0};
@@ -186,6 +194,8 @@ class Writer {
     return core_ && core_->wait_for_matched(count, timeout);
   }
   std::size_t matched_count() const { return core_ ? core_->matched_count() : 0; }
+  // Matched readers that are reliable: the run's consumers, not best-effort observers.
+  std::size_t matched_reliable_count() const { return core_ ? core_->matched_reliable_count() : 0; }
   // Bounded: true once every matched reliable reader acknowledged everything written.
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout) {
     return core_ && core_->wait_for_acknowledgments(timeout);

@@ -16,7 +16,9 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include "hil/common/dds/endpoint.hpp"
+
 #include "hil/common/dds/qos.hpp"
 #include "hil/common/dds/transport.hpp"
 
@@ -73,6 +75,21 @@ class Participant {
                                                     const QosPreset& qos, WakeMode wake,
                                                     detail::ReaderCore::DataHook on_data);
   void destroy() noexcept;
+
+  // Remote readers as discovery announced them: reliable or not (for
+  // Writer::matched_reliable_count). Discovery callbacks only: the status mask is empty, so no
+  // entity status is routed here (DDS-NOTES: Fast DDS 2.9.1 routing bug).
+  class ReaderBook final : public eprosima::fastdds::dds::DomainParticipantListener {
+   public:
+    void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
+                                 eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override;
+    bool is_reliable(const eprosima::fastrtps::rtps::GUID_t& reader) const;
+
+   private:
+    mutable std::mutex mutex_;
+    std::map<eprosima::fastrtps::rtps::GUID_t, bool> reliable_;
+  };
+  std::shared_ptr<ReaderBook> reader_book_ = std::make_shared<ReaderBook>();
 
   const TransportOptions transport_;
   const int domain_id_;
