@@ -66,6 +66,9 @@ struct Options {
   std::vector<std::string> peers;
   std::string discovery_server = "127.0.0.1:11811";
   bool no_shm = false;
+  bool dashboard = false;  // hil-monitor serve during the run (docs/monitor-dashboard.md)
+  int dashboard_port = 0;  // 0: a free port
+  double dashboard_linger_s = 0.0;
 };
 
 // metrics.json "realtime" (docs/metrics.md): the participants' own timing from their last status.
@@ -302,6 +305,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-shm", opt.no_shm,
                "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
+  app.add_flag("--dashboard", opt.dashboard,
+               "serve the live dashboard (hil-monitor serve) on 127.0.0.1 during the run; its "
+               "address is printed and logged");
+  app.add_option("--dashboard-port", opt.dashboard_port, "the dashboard's port (0 = a free one)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  app.add_option("--dashboard-linger-s", opt.dashboard_linger_s,
+                 "keep the dashboard up this long after the run, to look at its end (Ctrl-C ends "
+                 "it sooner)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   if (const int status = common::parse_command_line(app, argc, argv); status >= 0) return status;
   opt.rtf_given = rtf_option->count() > 0;
   if (const std::string error = common::check_realtime_options(opt.realtime, opt.rtf_given);
@@ -417,6 +431,81 @@ int main(int argc, char** argv) {
 
   log->info("scenario {} ({}), law {}, {} steps of {} ns; domain {}; run folder {}", scenario.name,
             opt.scenario_path, scenario.law, scenario.steps(), scenario.dt_ns(), domain, run_dir);
+  // The dashboard first: it is a read-only observer (not in the barrier), so it may join at any
+  // time, but a dashboard that cannot start (its port taken) should stop the run before anything
+  // else is started, with its own message.
+  launcher::Child dashboard;
+  if (opt.dashboard) {
+    dashboard.name = "dashboard";
+    dashboard.argv = {bin + "/hil-monitor"};
+    dashboard.argv.insert(dashboard.argv.end(), transport_args.begin(), transport_args.end());
+    dashboard.argv.insert(dashboard.argv.end(),
+                          {"serve", "--port", std::to_string(opt.dashboard_port)});
+    dashboard.console_path = run_dir + "/dashboard.stderr";
+    std::string address;
+    try {
+      launcher::spawn(dashboard);
+      // It prints "hil-monitor serve: http://127.0.0.1:PORT/" once it listens.
+      const std::int64_t give_up_ns = common::monotonic_ns() + 10'000'000'000;
+      while (address.empty() && dashboard.running && common::monotonic_ns() < give_up_ns &&
+             !common::Shutdown::requested()) {
+        std::ifstream console(dashboard.console_path);
+        for (std::string line; std::getline(console, line);) {
+          const auto at = line.find("http://");
+          if (line.rfind("hil-monitor serve: ", 0) == 0 && at != std::string::npos) {
+            address = line.substr(at);
+          }
+        }
+        if (address.empty()) {
+          launcher::poll(dashboard);
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+      }
+    } catch (const std::exception& e) {
+      log->error("dashboard: {}", e.what());
+    }
+    if (address.empty()) {
+      launcher::signal_group(dashboard, SIGKILL);
+      for (int i = 0; i < 500 && dashboard.running; ++i) {
+        launcher::poll(dashboard);
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+      log->error("the dashboard did not start ({}): {}", launcher::describe_exit(dashboard),
+                 launcher::tail_lines(dashboard.console_path, 5));
+      launcher::remove_stale_dds_shm(shm_before);
+      return common::kExitFailure;
+    }
+    log->info("dashboard: {} (hil-monitor serve, pid {})", address, dashboard.pid);
+    if (!opt.quiet) std::fprintf(stderr, "hil-run: dashboard at %s\n", address.c_str());
+  }
+  // Stops the dashboard, after its linger time when the run ended by itself.
+  auto stop_dashboard = [&](bool linger) {
+    if (!dashboard.running) return;
+    if (linger && opt.dashboard_linger_s > 0 && !common::Shutdown::requested()) {
+      log->info("the dashboard stays up for {} s (Ctrl-C ends it)",
+                format_number(opt.dashboard_linger_s));
+      const std::int64_t until =
+          common::monotonic_ns() + static_cast<std::int64_t>(opt.dashboard_linger_s * 1e9);
+      while (common::monotonic_ns() < until && !common::Shutdown::requested() &&
+             dashboard.running) {
+        launcher::poll(dashboard);
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    }
+    launcher::signal_group(dashboard, SIGTERM);
+    for (int i = 0; i < 1500 && dashboard.running; ++i) {  // 3 s
+      launcher::poll(dashboard);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (dashboard.running) {
+      log->warn("the dashboard did not stop on SIGTERM within 3 s: killed");
+      launcher::signal_group(dashboard, SIGKILL);
+      for (int i = 0; i < 1500 && dashboard.running; ++i) {
+        launcher::poll(dashboard);
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    }
+  };
   auto stop_all = [&](int signal_number) {
     for (auto& child : children) launcher::signal_group(child, signal_number);
   };
@@ -434,6 +523,7 @@ int main(int argc, char** argv) {
           std::this_thread::sleep_for(std::chrono::milliseconds(1));
         }
       }
+      stop_dashboard(false);
       launcher::remove_stale_dds_shm(shm_before);
       return common::kExitFailure;
     }
@@ -672,6 +762,7 @@ int main(int argc, char** argv) {
   }
   if (show_progress) std::fprintf(stderr, "\r\033[K");
   if (recorder_thread.joinable()) recorder_thread.join();
+  stop_dashboard(true);
 
   // Close the recording, delete the recorder's DDS entities, then the shared-memory leftovers.
   std::map<std::string, launcher::PeerStatus> peers;
