@@ -169,6 +169,7 @@ LoopTap::State::Slot* LoopTap::State::slot_for(const hil::StepStamp& stamp, Part
   if (slot.step != step) {
     slot = Slot{};  // an older step that never completed (counted as dropped when passed)
     slot.step = step;
+    slot.sample.run_id = stamp.run_id();
     slot.sample.step = step;
     slot.sample.t_s = static_cast<double>(stamp.t_ns()) * 1e-9;
   }

@@ -30,6 +30,7 @@ namespace hil::monitor {
 // One step of the loop as the monitor sees it (joined from PlantState, ControllerDiagnostics and
 // ActuatorOutput of the same step; docs/topics.md). Angles rad, rates rad/s, time s.
 struct LoopSample {
+  std::uint64_t run_id = 0;  // StepStamp.run_id: a new run on the domain has another
   std::uint64_t step = 0;
   double t_s = 0;
   double gamma_d_rad = 0, gamma_rad = 0, theta_rad = 0, q_radps = 0, alpha_rad = 0;

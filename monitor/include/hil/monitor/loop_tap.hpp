@@ -26,7 +26,9 @@ namespace hil::monitor {
 class LoopTap {
  public:
   // Called on a DDS listener thread, once per joined step, in increasing step order, with the
-  // tap's join lock held: keep it short (copy the sample), and do not call the tap from it.
+  // tap's join lock held: keep it short (copy the sample), and do not call the tap from it. For
+  // the same reason, never call a tap method while holding a lock that `on_step` takes (a poller
+  // that did so deadlocked against the listener thread).
   using OnStep = std::function<void(const LoopSample&)>;
 
   // Creates the readers on `participant` at once. `on_step` may be empty.
