@@ -14,19 +14,21 @@ COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
         -DHIL_BUILD_TESTS=OFF -DHIL_BUILD_BENCH=OFF \
     && cmake --build /build -j "$(nproc)" \
-        --target hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim
+        --target hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-monitor
 
 # ---- runtime stage: the shared libraries the executables link (checked with ldd + dpkg -S on
 # Debian 12), gnuplot for the run's figures (pngcairo, DejaVu Sans), and fastdds-tools for the
-# discovery server (`fastdds discovery`, which also pulls python3).
+# discovery server (`fastdds discovery`, which also pulls python3); hil-monitor's dashboard links
+# Debian's compiled cpp-httplib.
 FROM debian:bookworm AS runtime
 RUN apt-get update \
     && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-        libfastrtps2.9 libfastcdr1 libspdlog1.10 libfmt9 libtomlplusplus3 \
+        libfastrtps2.9 libfastcdr1 libspdlog1.10 libfmt9 libtomlplusplus3 libcpp-httplib0.11 \
         gnuplot-nox fonts-dejavu-core fastdds-tools \
     && rm -rf /var/lib/apt/lists/*
 COPY --from=build /build/bin/hil-run /build/bin/hil-clock /build/bin/hil-plant \
-     /build/bin/hil-actuator /build/bin/hil-controller /build/bin/hil-sim /opt/hil/bin/
+     /build/bin/hil-actuator /build/bin/hil-controller /build/bin/hil-sim /build/bin/hil-monitor \
+     /opt/hil/bin/
 COPY scenarios/ /opt/hil/scenarios/
 COPY docker/hil-linger /opt/hil/bin/hil-linger
 ENV PATH=/opt/hil/bin:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
