@@ -11,7 +11,6 @@
 #include <unistd.h>
 #include <algorithm>
 #include <atomic>
-#include <cctype>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -708,19 +707,8 @@ int main(int argc, char** argv) {
                  "participants in the barrier (plant, actuator, controller, recorder, or the "
                  "name of an extra participant)")
       ->delimiter(',')
-      ->check(CLI::Validator(
-          [](std::string& name) -> std::string {
-            if (name.empty() || name.size() > 31)
-              return "a participant name has 1 to 31 characters";
-            for (const char c : name) {
-              if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '-' &&
-                  c != '.') {
-                return "participant name '" + name + "': letters, digits, '_', '-' and '.' only";
-              }
-            }
-            return "";
-          },
-          "NAME"))
+      ->check(CLI::Validator([](std::string& name) -> std::string { return names::check(name); },
+                             "NAME"))
       ->capture_default_str();
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   auto log =

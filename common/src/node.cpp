@@ -4,6 +4,7 @@
 #include <time.h>
 #include <unistd.h>
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <map>
 #include <sstream>
@@ -13,6 +14,17 @@
 #include "hil/common/dds/transport.hpp"
 
 namespace hil::common {
+
+std::string names::check(const std::string& name) {
+  if (name.empty() || name.size() > 31) return "a participant name has 1 to 31 characters";
+  for (const char c : name) {
+    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '-' && c != '.') {
+      return "participant name '" + name + "': letters, digits, '_', '-' and '.' only";
+    }
+  }
+  return "";
+}
+
 namespace {
 
 std::string host_name() {

@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <fstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -165,6 +167,15 @@ void exit_if_teardown_hangs(int exit_code, std::chrono::milliseconds limit) {
                  static_cast<long long>(limit.count()), exit_code);
     std::_Exit(exit_code);
   }).detach();
+}
+
+long peak_rss_kb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  }
+  return 0;
 }
 
 std::int64_t monotonic_ns() {

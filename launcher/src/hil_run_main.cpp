@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -171,15 +170,6 @@ std::string join_command(const std::vector<std::string>& argv) {
   return line;
 }
 
-long self_vm_hwm_kb() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
-  }
-  return 0;
-}
-
 void print_summary(const nlohmann::json& m) {
   auto number = [&](const char* key) -> std::string {
     if (!m.contains(key) || m[key].is_null()) return "n/a";
@@ -258,15 +248,7 @@ int main(int argc, char** argv) {
                 name == common::names::kRecorder) {
               return "'" + name + "' is a participant of the run already (use --external)";
             }
-            if (name.empty() || name.size() > 31)
-              return "a participant name has 1 to 31 characters";
-            for (const char c : name) {
-              if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '-' &&
-                  c != '.') {
-                return "participant name '" + name + "': letters, digits, '_', '-' and '.' only";
-              }
-            }
-            return "";
+            return common::names::check(name);
           },
           "NAME"));
   app.add_option("--set", opt.overrides,
@@ -779,7 +761,7 @@ int main(int argc, char** argv) {
   }
   const std::uint64_t run_id = runtime ? runtime->run_id() : 0;
   runtime.reset();
-  const long recorder_rss_kb = self_vm_hwm_kb();
+  const long recorder_rss_kb = common::peak_rss_kb();
   const auto removed = launcher::remove_stale_dds_shm(shm_before);
   if (!removed.empty()) {
     log->info("removed {} Fast DDS shared-memory file(s) left by killed processes", removed.size());

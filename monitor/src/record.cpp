@@ -77,15 +77,6 @@ std::uint64_t realtime_ns() {
          static_cast<std::uint64_t>(ts.tv_nsec);
 }
 
-long self_vm_hwm_kb() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
-  }
-  return 0;
-}
-
 // Per-step topics whose sample of step k must be written before k is acknowledged, besides the
 // recorder's own three (state, output, diagnostics).
 enum Gate : unsigned { kGateTick = 0, kGateCommand, kGateReference, kGateCount };
@@ -630,7 +621,7 @@ int run_record(const common::NodeOptions& cli, const RecordOptions& ro) {
   m["mcap_messages"] = recording->messages();
   m["mcap_chunks"] = recording->chunks();
   m["rejected_samples"] = recorder->rejected();
-  m["max_rss_kb"] = self_vm_hwm_kb();
+  m["max_rss_kb"] = common::peak_rss_kb();
   std::string final_error;
   if (mcap_error.empty()) {
     fs::rename(mcap_part, mcap_path, ec);

@@ -38,6 +38,9 @@ inline constexpr const char* kPlant = "plant";
 inline constexpr const char* kActuator = "actuator";
 inline constexpr const char* kController = "controller";
 inline constexpr const char* kRecorder = "recorder";
+// "" if `name` can be a participant's name (1 to 31 letters, digits, '_', '-', '.': it goes into
+// ParticipantStatus and the clock's --required), else why not.
+std::string check(const std::string& name);
 }  // namespace names
 namespace topics {
 inline constexpr const char* kTick = "hil/clock/tick";

@@ -61,6 +61,9 @@ class Shutdown {
 void exit_if_teardown_hangs(int exit_code,
                             std::chrono::milliseconds limit = std::chrono::seconds(5));
 
+// This process's peak resident set size (VmHWM of /proc/self/status) in kB, 0 if unknown.
+long peak_rss_kb();
+
 // CLOCK_MONOTONIC in ns (the wall-clock time base of the testbench's timing statistics).
 std::int64_t monotonic_ns();
 
