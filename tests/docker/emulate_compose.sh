@@ -31,9 +31,9 @@ fi
 work=$(mktemp -d /tmp/hil-compose-emulation.XXXXXX)
 pids=()
 cleanup() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2> /dev/null || true; done
+  for pid in "${pids[@]}"; do kill -TERM -- "-$pid" 2> /dev/null || true; done
   sleep 0.5
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2> /dev/null || true; done
+  for pid in "${pids[@]}"; do kill -KILL -- "-$pid" 2> /dev/null || true; done
   wait 2> /dev/null || true
   [ -n "${HIL_KEEP_EMULATION:-}" ] || rm -rf "$work"
 }
@@ -72,7 +72,10 @@ start_service() {
     i=$((i + 1))
   done < <(jq -r ".services[\"$name\"].command[]" "$work/config.json")
   echo "emulate: $name ($addr): ${argv[*]}"
-  (cd "$src" && exec ip netns exec "hil-$name" "${argv[@]}") > "$work/logs/$name.log" 2>&1 &
+  # Each service in a process group of its own (setsid), stopped as a group: `fastdds discovery`
+  # is a Python wrapper around fast-discovery-server, which outlived a TERM sent to the wrapper
+  # alone (left running after the test, seen).
+  (cd "$src" && exec setsid ip netns exec "hil-$name" "${argv[@]}") > "$work/logs/$name.log" 2>&1 &
   pid_of[$name]=$!
   pids+=($!)
 }
@@ -95,19 +98,25 @@ done
 wait "${pid_of[$first]}" || status=$?
 echo "emulate: first service to exit: $first (status $status)"
 if [ "$first" != clock ]; then
-  kill -TERM "${pid_of[clock]}" 2> /dev/null || true
+  kill -TERM -- "-${pid_of[clock]}" 2> /dev/null || true
   status=0
   wait "${pid_of[clock]}" || status=$?
   echo "emulate: clock stopped by the abort: status $status"
 fi
 for name in discovery plant actuator controller; do
-  kill -TERM "${pid_of[$name]}" 2> /dev/null || true
+  kill -TERM -- "-${pid_of[$name]}" 2> /dev/null || true
   node_status=0
   wait "${pid_of[$name]}" || node_status=$?
   echo "emulate: $name stopped, status $node_status"
   if [ "$name" != discovery ] && [ "$node_status" -ne 0 ]; then
     echo "FAIL: $name exited $node_status"; status=1
   fi
+done
+# A service's group may outlive its first process by a moment (fast-discovery-server takes about a
+# second to leave after TERM): wait for every group to be gone (bounded), then kill what is left.
+for name in "${!pid_of[@]}"; do
+  for _ in $(seq 50); do kill -0 -- "-${pid_of[$name]}" 2> /dev/null || break; sleep 0.1; done
+  kill -KILL -- "-${pid_of[$name]}" 2> /dev/null || true
 done
 pids=()
 
