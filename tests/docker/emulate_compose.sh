@@ -104,7 +104,11 @@ if [ "$first" != clock ]; then
   echo "emulate: clock stopped by the abort: status $status"
 fi
 for name in discovery plant actuator controller; do
-  kill -TERM -- "-${pid_of[$name]}" 2> /dev/null || true
+  # fast-discovery-server deletes its participant on SIGINT (its Ctrl-C); SIGTERM kills it outright
+  # and leaves its shared-memory segment in /dev/shm (seen).
+  signal=TERM
+  [ "$name" = discovery ] && signal=INT
+  kill -"$signal" -- "-${pid_of[$name]}" 2> /dev/null || true
   node_status=0
   wait "${pid_of[$name]}" || node_status=$?
   echo "emulate: $name stopped, status $node_status"
