@@ -13,7 +13,7 @@ target_include_directories(hil_monitor_metrics PUBLIC include)
 target_link_libraries(hil_monitor_metrics PRIVATE spdlog::spdlog hil::warnings)
 add_library(hil::monitor_metrics ALIAS hil_monitor_metrics)
 
-add_library(hil_monitor_live STATIC src/loop_tap.cpp)
+add_library(hil_monitor_live STATIC src/loop_tap.cpp src/observer.cpp)
 target_include_directories(hil_monitor_live PUBLIC include)
 target_link_libraries(hil_monitor_live PUBLIC hil::monitor_metrics hil::node PRIVATE hil::warnings)
 add_library(hil::monitor_live ALIAS hil_monitor_live)

@@ -3,27 +3,11 @@
 #include <array>
 
 #include "hil/common/node.hpp"
+#include "hil/monitor/observer.hpp"
 
 namespace hil::monitor {
-namespace {
 
 namespace hdds = hil::common::dds;
-
-// Best effort, as every reader of the monitor (docs/monitor.md: a reliable reader that stops
-// acknowledging makes a keep-last reliable writer block). The depth covers the real-time writers'.
-hdds::QosPreset tap_qos() {
-  hdds::QosPreset preset = hdds::per_step_qos(common::kRealtimeDataDepth);
-  preset.reliable = false;
-  return preset;
-}
-
-hdds::QosPreset tap_status_qos() {
-  hdds::QosPreset preset = hdds::status_qos(64);
-  preset.reliable = false;
-  return preset;
-}
-
-}  // namespace
 
 struct LoopTap::State {
   enum Part : unsigned { kState = 0, kDiagnostics, kOutput, kParts };
@@ -58,7 +42,8 @@ struct LoopTap::State {
 LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
     : state_(std::make_shared<State>()) {
   state_->on_step = std::move(on_step);
-  const auto qos = tap_qos();
+  // The depth covers the real-time writers'.
+  const auto qos = observer_qos(hdds::per_step_qos(common::kRealtimeDataDepth));
   const std::shared_ptr<State> shared = state_;
   state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
       common::topics::kPlantState, qos,
@@ -123,7 +108,7 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
       });
   status_reader_ =
       participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-          common::topics::kStatus, tap_status_qos(),
+          common::topics::kStatus, observer_qos(hdds::status_qos(64)),
           [shared](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
             std::lock_guard<std::mutex> lock(shared->status_mutex);
             if (!shared->closed) shared->participants[s.participant().to_string()] = s;

@@ -35,6 +35,7 @@
 #include "hil/monitor/commands.hpp"
 #include "hil/monitor/format.hpp"
 #include "hil/monitor/loop_tap.hpp"
+#include "hil/monitor/observer.hpp"
 
 #include <spdlog/fmt/fmt.h>
 
@@ -58,15 +59,6 @@ Subscribe subscriber(const char* topic, hdds::QosPreset qos) {
   };
 }
 
-// Best effort: a reliable writer waits (up to max_blocking_time, per write) for the slowest
-// reliable reader once its keep-last history is full, so a reliable monitor that stops
-// acknowledging can stall the loop (seen: the plant blocked after 256 samples to a monitor). A
-// best-effort reader is never waited for; the monitor may lose a sample, the loop never does.
-hdds::QosPreset watch_qos(hdds::QosPreset preset) {
-  preset.reliable = false;
-  return preset;
-}
-
 struct TopicEntry {
   const char* type;
   Subscribe subscribe;
@@ -76,38 +68,44 @@ struct TopicEntry {
 const std::map<std::string, TopicEntry>& known_topics() {
   static const std::map<std::string, TopicEntry> table = {
       {topics::kPlantState,
-       {"hil::PlantState",
-        subscriber<hil::PlantState, hil::PlantStatePubSubType>(
-            topics::kPlantState, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+       {"hil::PlantState", subscriber<hil::PlantState, hil::PlantStatePubSubType>(
+                               topics::kPlantState, hil::monitor::observer_qos(
+                                                        hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kActuatorCommand,
        {"hil::ActuatorCommand",
         subscriber<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
-            topics::kActuatorCommand, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+            topics::kActuatorCommand,
+            hil::monitor::observer_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kActuatorOutput,
        {"hil::ActuatorOutput",
         subscriber<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
-            topics::kActuatorOutput, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+            topics::kActuatorOutput,
+            hil::monitor::observer_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kReference,
-       {"hil::Reference",
-        subscriber<hil::Reference, hil::ReferencePubSubType>(
-            topics::kReference, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+       {"hil::Reference", subscriber<hil::Reference, hil::ReferencePubSubType>(
+                              topics::kReference,
+                              hil::monitor::observer_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kDiagnostics,
        {"hil::ControllerDiagnostics",
         subscriber<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
-            topics::kDiagnostics, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+            topics::kDiagnostics,
+            hil::monitor::observer_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kTick,
-       {"hil::ClockTick", subscriber<hil::ClockTick, hil::ClockTickPubSubType>(
-                              topics::kTick, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+       {"hil::ClockTick",
+        subscriber<hil::ClockTick, hil::ClockTickPubSubType>(
+            topics::kTick, hil::monitor::observer_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kControl,
-       {"hil::ClockTick", subscriber<hil::ClockTick, hil::ClockTickPubSubType>(
-                              topics::kControl, watch_qos(hdds::per_step_qos(64)))}},
+       {"hil::ClockTick",
+        subscriber<hil::ClockTick, hil::ClockTickPubSubType>(
+            topics::kControl, hil::monitor::observer_qos(hdds::per_step_qos(64)))}},
       {topics::kAck,
-       {"hil::StepAck", subscriber<hil::StepAck, hil::StepAckPubSubType>(
-                            topics::kAck, watch_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
+       {"hil::StepAck",
+        subscriber<hil::StepAck, hil::StepAckPubSubType>(
+            topics::kAck, hil::monitor::observer_qos(hdds::per_step_qos(kRealtimeDataDepth)))}},
       {topics::kStatus,
        {"hil::ParticipantStatus",
         subscriber<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-            topics::kStatus, watch_qos(hdds::status_qos(64)))}},
+            topics::kStatus, hil::monitor::observer_qos(hdds::status_qos(64)))}},
       {topics::kRunConfig,
        {"hil::RunConfig", subscriber<hil::RunConfig, hil::RunConfigPubSubType>(
                               topics::kRunConfig, hdds::durable_qos())}},
@@ -131,15 +129,6 @@ const TopicEntry* find_topic(const std::string& topic) {
   return &it->second;
 }
 
-// The monitor never uses data-sharing: a data-sharing reader that joins and leaves a running loop
-// once left the plant's other readers without state k (the run stalled at its step timeout); over
-// the shared-memory transport a monitor's coming and going is only another reader's.
-std::unique_ptr<hdds::Participant> make_participant(const NodeOptions& options) {
-  hdds::TransportOptions transport = hdds::transport_from(options.common, options.transport_extras);
-  transport.data_sharing = false;
-  return std::make_unique<hdds::Participant>(transport, options.common.domain_id, "monitor");
-}
-
 bool sleep_interruptible(std::chrono::milliseconds total) {
   const auto end = std::chrono::steady_clock::now() + total;
   while (std::chrono::steady_clock::now() < end) {
@@ -153,7 +142,7 @@ int run_echo(const NodeOptions& options, const std::string& topic, std::uint64_t
              double timeout_s) {
   const TopicEntry* entry = find_topic(topic);
   if (entry == nullptr) return kExitUsage;
-  auto participant = make_participant(options);
+  auto participant = hil::monitor::make_observer_participant(options);
   std::mutex mutex;
   std::uint64_t printed = 0;
   auto reader = entry->subscribe(*participant, [&](const std::string& text, std::int64_t) {
@@ -187,7 +176,7 @@ int run_hz(const NodeOptions& options, const std::string& topic, double duration
            double window_s) {
   const TopicEntry* entry = find_topic(topic);
   if (entry == nullptr) return kExitUsage;
-  auto participant = make_participant(options);
+  auto participant = hil::monitor::make_observer_participant(options);
   std::mutex mutex;
   std::vector<std::int64_t> arrivals;  // of the current window
   std::uint64_t total = 0;
@@ -290,7 +279,7 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
 // state. Reads only the latest (best effort, no queue to drain), so it keeps up at any speed.
 int run_watch(const NodeOptions& options, double duration_s, double period_s, bool plain,
               double window_s) {
-  auto participant = make_participant(options);
+  auto participant = hil::monitor::make_observer_participant(options);
   hil::monitor::LoopMetricsOptions metrics_options;
   metrics_options.window_s = window_s;
   std::mutex metrics_mutex;
@@ -373,7 +362,7 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
 }
 
 int run_list(const NodeOptions& options, double wait_s) {
-  auto participant = make_participant(options);
+  auto participant = hil::monitor::make_observer_participant(options);
   DiscoveryListener discovery;
   participant->native()->set_listener(&discovery, fdds::StatusMask::none());
   std::mutex mutex;

@@ -34,6 +34,7 @@
 #include "hil/monitor/format.hpp"
 #include "hil/monitor/loop_metrics.hpp"
 #include "hil/monitor/loop_tap.hpp"
+#include "hil/monitor/observer.hpp"
 #include "hil/monitor/serve.hpp"
 
 // Last: httplib.h includes <resolv.h>, whose macro `_res` breaks Eigen's headers (a parameter of
@@ -319,15 +320,6 @@ std::uint64_t query_u64(const httplib::Request& request, const char* key) {
   }
 }
 
-// Same participant as hil-monitor's other commands (main.cpp): the project's transport profile,
-// never a default-constructed QoS, and no data-sharing (a monitor's data-sharing reader once
-// stalled a run when it left).
-std::unique_ptr<hdds::Participant> make_participant(const NodeOptions& options) {
-  hdds::TransportOptions transport = hdds::transport_from(options.common, options.transport_extras);
-  transport.data_sharing = false;
-  return std::make_unique<hdds::Participant>(transport, options.common.domain_id, "monitor");
-}
-
 int run_serve(const NodeOptions& node_options, const ServeOptions& options) {
   BindAddress address;
   if (const std::string why = check_bind_address(options.bind, address); !why.empty()) {
@@ -382,7 +374,7 @@ int run_serve(const NodeOptions& node_options, const ServeOptions& options) {
     return kExitFailure;
   }
 
-  auto participant = make_participant(node_options);
+  auto participant = make_observer_participant(node_options);
   auto tap = std::make_unique<LoopTap>(*participant,
                                        [&dashboard](const LoopSample& s) { dashboard.on_step(s); });
   std::thread http([&server] { server.listen_after_bind(); });
