@@ -52,7 +52,16 @@ struct PeerView {
   std::string message;
   std::string host;
   std::int32_t pid = 0;
+  std::uint64_t stale_inputs = 0;  // steps computed from a stale rig sample (its watchdog)
+  std::int64_t input_max_age_ns = 0;
 };
+
+// A participant that waits only for its peers' endpoints (its status message says "waiting for
+// ..."): not a cause of the wait, only waiting with the clock.
+bool only_waiting_for_peers(const PeerView& peer) {
+  return peer.seen_ns != 0 && peer.state == hil::STATE_STARTING &&
+         peer.message.rfind("waiting for ", 0) == 0;
+}
 
 class ClockMaster {
  public:
@@ -74,6 +83,12 @@ class ClockMaster {
     if (run_id_ == 0) run_id_ = 1;
     realtime_ = options.realtime.realtime();
     for (std::size_t i = 0; i < options.required.size(); ++i) index_[options.required[i]] = i;
+    // Free-running rigs are outside the barrier (no acks, no overruns) but not outside the run: the
+    // clock waits for their READY before tick 0 (their start handshake, docs/rig-integration.md)
+    // and watches their heartbeat like everyone else's, so a rig that dies fails the run.
+    rigs_ = options.realtime.free_running;
+    for (std::size_t i = 0; i < rigs_.size(); ++i) rig_index_[rigs_[i]] = i;
+    rig_peers_.resize(rigs_.size());
     // Acks come from the ends of the step's causal chain (docs/lockstep.md): the plant (its ack of
     // k follows u_k and delta_k) and the recorders (hil-run's, and any extra participant such as
     // hil-monitor record --barrier: nothing else follows from their completion); without a plant
@@ -176,15 +191,37 @@ class ClockMaster {
   }
 
   void on_status(const hil::ParticipantStatus& s) {
-    const auto it = index_.find(s.participant().to_string());
-    if (it == index_.end()) return;
+    const std::string name = s.participant().to_string();
+    PeerView* found = nullptr;
     std::lock_guard<std::mutex> lock(peers_mutex_);
-    PeerView& peer = peers_[it->second];
+    if (const auto it = index_.find(name); it != index_.end()) {
+      found = &peers_[it->second];
+    } else if (const auto rig = rig_index_.find(name); rig != rig_index_.end()) {
+      found = &rig_peers_[rig->second];
+    } else {
+      return;
+    }
+    PeerView& peer = *found;
     // A status of another run (a stale process on this domain) is ignored, except errors before a
     // participant accepted any run (a refused configuration has run id 0).
     if (s.run_id() != run_id_ && !(s.run_id() == 0 && s.state() == hil::STATE_ERROR)) {
       if (s.run_id() != 0) return;
     }
+    // Two processes in one role of this run (a forgotten simulated plant next to the rig, a
+    // plant started twice): refused, naming both. Both took this run's configuration, so both
+    // would feed its consumers.
+    const std::string host = s.host().to_string();
+    const bool other_process = peer.pid != 0 && (peer.pid != s.pid() || peer.host != host);
+    if (other_process && peer.run_id == run_id_) {
+      if (s.run_id() == run_id_ && duplicate_.empty()) {
+        duplicate_ = "two participants named " + name + " in this run: pid " +
+                     std::to_string(peer.pid) + " on " + peer.host + " and pid " +
+                     std::to_string(s.pid()) + " on " + host + " (stop one of them)";
+      }
+      return;  // the first one of this run stays the one watched
+    }
+    peer.stale_inputs = s.stale_inputs();
+    peer.input_max_age_ns = s.input_max_age_ns();
     peer.seen_ns = monotonic_ns();
     peer.state = s.state();
     peer.run_id = s.run_id();
@@ -434,9 +471,44 @@ class ClockMaster {
 
   std::string matching_summary() const {
     return "endpoint matching: " + std::to_string(control_writer_.matched_count()) + " of " +
-           std::to_string(options_.required.size()) + " readers of " + topics::kControl + ", " +
-           std::to_string(ack_reader_.matched_count()) + " of " +
+           std::to_string(options_.required.size() + rigs_.size()) + " readers of " +
+           topics::kControl + ", " + std::to_string(ack_reader_.matched_count()) + " of " +
            std::to_string(acknowledging_.size()) + " writers of " + topics::kAck;
+  }
+
+  // Who the run waits for, in words: the participants missing (not seen, or not READY for a
+  // reason of their own) first, then those only waiting for their peers. With peers_mutex_ held.
+  // Empty if everyone (barrier and rigs) is READY for this run.
+  std::string describe_waiting_locked(bool& error, std::string& error_text) const {
+    std::vector<std::string> missing, waiting_only, unseen;
+    auto look = [&](const std::string& name, const PeerView& peer, const char* what) {
+      if (peer.state == hil::STATE_ERROR && peer.seen_ns != 0) {
+        error = true;
+        error_text = name + " reported an error: " + peer.message;
+        return;
+      }
+      if (peer.seen_ns == 0) {
+        missing.push_back(name + what + " (not seen)");
+        unseen.push_back(name);
+      } else if (only_waiting_for_peers(peer)) {
+        waiting_only.push_back(name + " (" + peer.message + ")");
+      } else if (peer.state != hil::STATE_READY || peer.run_id != run_id_) {
+        missing.push_back(name + what + " (" + lifecycle_state_name(peer.state) +
+                          (peer.message.empty() ? "" : ": " + peer.message) + ")");
+      }
+    };
+    for (std::size_t i = 0; i < peers_.size(); ++i) look(options_.required[i], peers_[i], "");
+    for (std::size_t i = 0; i < rig_peers_.size(); ++i)
+      look(rigs_[i], rig_peers_[i], " (free-running rig)");
+    if (missing.empty() && waiting_only.empty()) return "";
+    std::string out = missing.empty() ? std::string("their endpoints to match") : join(missing);
+    if (!waiting_only.empty()) out += "; only waiting for their peers: " + join(waiting_only);
+    if (!unseen.empty()) {
+      out += "; nothing named " + join(unseen) + " was seen on domain " +
+             std::to_string(options_.node.common.domain_id) +
+             " (is it started, with this --domain and a transport that reaches this one?)";
+    }
+    return out;
   }
 
   bool wait_until_ready() {
@@ -449,34 +521,34 @@ class ClockMaster {
         abort_reason_ = "interrupted while waiting for the participants";
         return false;
       }
-      std::vector<std::string> waiting;
+      std::string waiting;
       {
         std::lock_guard<std::mutex> lock(peers_mutex_);
-        for (std::size_t i = 0; i < peers_.size(); ++i) {
-          const PeerView& peer = peers_[i];
-          if (peer.state == hil::STATE_ERROR && peer.seen_ns != 0) {
-            abort_reason_ = options_.required[i] + " reported an error: " + peer.message;
-            return false;
-          }
-          if (peer.seen_ns == 0) {
-            waiting.push_back(options_.required[i] + " (not seen)");
-          } else if (peer.state != hil::STATE_READY || peer.run_id != run_id_) {
-            waiting.push_back(options_.required[i] + " (" + lifecycle_state_name(peer.state) + ")");
-          }
+        if (!duplicate_.empty()) {
+          abort_reason_ = duplicate_;
+          return false;
+        }
+        bool error = false;
+        std::string error_text;
+        waiting = describe_waiting_locked(error, error_text);
+        if (error) {
+          abort_reason_ = error_text;
+          return false;
         }
       }
-      const bool matched = control_writer_.matched_count() >= options_.required.size() &&
-                           ack_reader_.matched_count() >= acknowledging_.size();
+      const bool matched =
+          control_writer_.matched_count() >= options_.required.size() + rigs_.size() &&
+          ack_reader_.matched_count() >= acknowledging_.size();
       if (waiting.empty() && matched) return true;
       const auto now = Clock::now();
       if (now >= deadline) {
         abort_reason_ = "required participants did not become ready within " +
                         fmt::format("{:g}", options_.wait_timeout_s) +
-                        " s: " + (waiting.empty() ? matching_summary() : join(waiting));
+                        " s: " + (waiting.empty() ? matching_summary() : "waiting for " + waiting);
         return false;
       }
       if (now >= next_notice) {
-        log_->info("waiting for {}", waiting.empty() ? matching_summary() : join(waiting));
+        log_->info("waiting for {}", waiting.empty() ? matching_summary() : waiting);
         next_notice = now + std::chrono::seconds(1);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -543,22 +615,34 @@ class ClockMaster {
       {
         std::lock_guard<std::mutex> lock(peers_mutex_);
         const std::int64_t now = monotonic_ns();
-        std::string reason;
+        std::string reason = duplicate_;
         // A dead peer can stall the others' heartbeat writes (a write to its shared-memory port
-        // blocks until Fast DDS declares the port dead): name the one silent the longest.
-        std::size_t stalest = peers_.size();
-        for (std::size_t i = 0; i < peers_.size(); ++i) {
-          if (peers_[i].state == hil::STATE_ERROR && reason.empty()) {
-            reason = options_.required[i] + " reported an error: " + peers_[i].message;
-          } else if (now - peers_[i].seen_ns > lost_ns &&
-                     (stalest == peers_.size() || peers_[i].seen_ns < peers_[stalest].seen_ns)) {
-            stalest = i;
+        // blocks until Fast DDS declares the port dead): name the one silent the longest. The
+        // free-running rigs are watched the same way: a rig that dies fails the run.
+        const PeerView* stalest = nullptr;
+        std::string stalest_name;
+        auto look = [&](const std::string& name, const PeerView& peer, bool rig) {
+          if (peer.state == hil::STATE_ERROR && reason.empty()) {
+            reason =
+                name + (rig ? " (free-running rig)" : "") + " reported an error: " + peer.message;
+          } else if (now - peer.seen_ns > lost_ns &&
+                     (stalest == nullptr || peer.seen_ns < stalest->seen_ns)) {
+            stalest = &peer;
+            stalest_name = name + (rig ? " (free-running rig)" : "");
           }
-        }
-        if (reason.empty() && stalest < peers_.size()) {
-          reason = options_.required[stalest] + " lost: no heartbeat for " +
-                   std::to_string((now - peers_[stalest].seen_ns) / 1'000'000) + " ms (pid " +
-                   std::to_string(peers_[stalest].pid) + " on " + peers_[stalest].host + ")";
+          if (reason.empty() && peer.stale_inputs > 0 && options_.realtime.stale_hard(name)) {
+            reason = name + " used a stale input at " + std::to_string(peer.stale_inputs) +
+                     " step(s) (older than " + std::to_string(peer.input_max_age_ns / 1000) +
+                     " us; stale policy hard)";
+          }
+        };
+        for (std::size_t i = 0; i < peers_.size(); ++i)
+          look(options_.required[i], peers_[i], false);
+        for (std::size_t i = 0; i < rig_peers_.size(); ++i) look(rigs_[i], rig_peers_[i], true);
+        if (reason.empty() && stalest != nullptr) {
+          reason = stalest_name + " lost: no heartbeat for " +
+                   std::to_string((now - stalest->seen_ns) / 1'000'000) + " ms (pid " +
+                   std::to_string(stalest->pid) + " on " + stalest->host + ")";
         }
         if (!reason.empty()) {
           std::lock_guard<std::mutex> step_lock(step_mutex_);
@@ -654,6 +738,10 @@ class ClockMaster {
 
   std::mutex peers_mutex_;
   std::vector<PeerView> peers_;
+  std::vector<std::string> rigs_;  // free-running rigs: READY before tick 0, heartbeats watched
+  std::map<std::string, std::size_t> rig_index_;
+  std::vector<PeerView> rig_peers_;
+  std::string duplicate_;  // "two participants named ..." (peers_mutex_)
 
   std::mutex step_mutex_;
   std::uint64_t current_step_ = 0;

@@ -2,7 +2,7 @@
 #   hil_process  — command-line conventions, named loggers, clean shutdown (no DDS)
 #   hil_scenario — scenario files: TOML -> plain structs with units, defaults and checked ranges (no DDS)
 #   hil_dds      — the one participant factory, transport profiles, QoS, typed publisher/subscriber
-add_library(hil_process STATIC src/process.cpp src/timing.cpp)
+add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp)
 target_include_directories(hil_process PUBLIC include)
 target_link_libraries(hil_process PUBLIC CLI11::CLI11 spdlog::spdlog PRIVATE hil::warnings)
 add_library(hil::process ALIAS hil_process)

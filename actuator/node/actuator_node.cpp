@@ -42,22 +42,31 @@ class ActuatorNode {
     if (rig_controller_) {
       rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); });
     }
-    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
-  }
-
-  bool wait_for_peers(std::chrono::milliseconds timeout) {
+    if (rig_ || rig_controller_) {
+      rt_.watch_latest_input(topics::kActuatorCommand, names::kController,
+                             scenario.watchdog.command_max_age_periods,
+                             scenario.watchdog.rig_silence_s);
+    }
     std::size_t readers = 1;  // the plant, and the recorder if it is in the barrier
     // Reliable readers only: a best-effort observer (hil-monitor) matching first must not make
     // this node READY before a consumer of the run is matched (it would lose step 0).
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) ++readers;
     }
-    return rt_.wait_until(
-        [&] {
-          return output_writer_.matched_reliable_count() >= readers &&
-                 command_reader_.matched_count() >= 1;
-        },
-        timeout);
+    rt_.set_peer_check([this, readers]() -> std::string {
+      std::string missing;
+      if (const std::size_t n = output_writer_.matched_reliable_count(); n < readers) {
+        missing = std::string(readers > 1 ? "plant and recorder" : "plant") + " reading " +
+                  topics::kActuatorOutput + " (" + std::to_string(n) + " of " +
+                  std::to_string(readers) + " reliable readers)";
+      }
+      if (command_reader_.matched_count() < 1) {
+        missing += (missing.empty() ? "" : ", ") + std::string("controller writing ") +
+                   topics::kActuatorCommand;
+      }
+      return missing;
+    });
+    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
   }
 
  private:
@@ -74,10 +83,12 @@ class ActuatorNode {
       rt_.reject(topics::kActuatorCommand, info, "u_rad is not finite");
       return;
     }
+    if (!rt_.accept_writer(topics::kActuatorCommand, info)) return;
     if (rig_ || rig_controller_) {
       latest_u_ = command.u_rad();
       command_step_ = command.stamp().step();
       command_arrival_ns_ = monotonic_ns();
+      rt_.latest_input_arrived(command_arrival_ns_);
       have_command_ = true;
       if (rig_controller_) compute_due_steps();
       return;
@@ -99,7 +110,7 @@ class ActuatorNode {
   void compute_due_steps() {
     while (have_command_ && have_tick_ && latest_tick_ >= next_step_) {
       const auto start = monotonic_ns();
-      rt_.record_input_age(start - command_arrival_ns_);
+      rt_.latest_input_used(command_arrival_ns_, start);
       const std::uint64_t k = next_step_++;
       compute(k, latest_u_);
       rt_.ack(k, monotonic_ns() - start);
@@ -117,7 +128,7 @@ class ActuatorNode {
       u_rad = latest_u_;
       arrival_ns = command_arrival_ns_;
     }
-    rt_.record_input_age(monotonic_ns() - arrival_ns);
+    rt_.latest_input_used(arrival_ns, monotonic_ns());
     compute(n, u_rad);
   }
 
@@ -157,15 +168,9 @@ class ActuatorNode {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return run_node_main(
-      argc, argv, names::kActuator, "hil-actuator: the actuator emulator as a lockstep participant",
-      [](NodeRuntime& rt, const Scenario& scenario) {
-        auto node = std::make_unique<ActuatorNode>(rt, scenario);
-        if (!node->wait_for_peers(std::chrono::seconds(10))) {
-          throw std::runtime_error("peers did not match within 10 s (controller on " +
-                                   std::string(topics::kActuatorCommand) + ", plant on " +
-                                   std::string(topics::kActuatorOutput) + ")");
-        }
-        return std::shared_ptr<void>(std::move(node));
-      });
+  return run_node_main(argc, argv, names::kActuator,
+                       "hil-actuator: the actuator emulator as a lockstep participant",
+                       [](NodeRuntime& rt, const Scenario& scenario) {
+                         return std::shared_ptr<void>(std::make_shared<ActuatorNode>(rt, scenario));
+                       });
 }

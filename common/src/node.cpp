@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <map>
 #include <sstream>
 
@@ -105,12 +107,35 @@ bool RealtimeOptions::is_free_running(const std::string& participant) const {
   return std::find(free_running.begin(), free_running.end(), participant) != free_running.end();
 }
 
-bool RealtimeOptions::hard(const std::string& participant) const {
+namespace {
+bool policy_hard(const std::vector<std::string>& policies, const std::string& participant) {
   bool hard = false;
-  for (const auto& text : overrun_policies) {  // the last one given for a participant counts
+  for (const auto& text : policies) {  // the last one given for a participant counts
     if (text.rfind(participant + "=", 0) == 0) hard = text.substr(participant.size() + 1) == "hard";
   }
   return hard;
+}
+
+std::string check_policy(const std::string& text) {
+  const auto eq = text.find('=');
+  const std::string name = text.substr(0, eq);
+  if (eq == std::string::npos || (text.substr(eq + 1) != "soft" && text.substr(eq + 1) != "hard")) {
+    return "expected NAME=soft or NAME=hard, got '" + text + "'";
+  }
+  if (name != names::kPlant && name != names::kActuator && name != names::kController &&
+      name != names::kRecorder) {
+    return "unknown participant '" + name + "' (plant, actuator, controller or recorder)";
+  }
+  return "";
+}
+}  // namespace
+
+bool RealtimeOptions::hard(const std::string& participant) const {
+  return policy_hard(overrun_policies, participant);
+}
+
+bool RealtimeOptions::stale_hard(const std::string& participant) const {
+  return policy_hard(stale_policies, participant);
 }
 
 void add_realtime_options(CLI::App& app, RealtimeOptions& options) {
@@ -122,19 +147,12 @@ void add_realtime_options(CLI::App& app, RealtimeOptions& options) {
   app.add_option("--overrun", options.overrun_policies,
                  "real-time mode: NAME=soft (counted, the run goes on; the default) or NAME=hard "
                  "(the run aborts naming it), repeatable")
-      ->check([](const std::string& text) -> std::string {
-        const auto eq = text.find('=');
-        const std::string name = text.substr(0, eq);
-        if (eq == std::string::npos ||
-            (text.substr(eq + 1) != "soft" && text.substr(eq + 1) != "hard")) {
-          return "expected NAME=soft or NAME=hard, got '" + text + "'";
-        }
-        if (name != names::kPlant && name != names::kActuator && name != names::kController &&
-            name != names::kRecorder) {
-          return "unknown participant '" + name + "' (plant, actuator, controller or recorder)";
-        }
-        return "";
-      });
+      ->check(check_policy);
+  app.add_option("--stale", options.stale_policies,
+                 "real-time mode: NAME=soft (a consumer's steps on a stale rig sample are counted "
+                 "and reported; the default) or NAME=hard (the first one aborts the run), "
+                 "repeatable; the limits are the scenario's watchdog.* keys")
+      ->check(check_policy);
   app.add_option("--free-running", options.free_running,
                  "real-time mode: this participant is a rig outside the barrier on its own wall "
                  "clock; its consumers use its latest sample (repeatable)")
@@ -164,6 +182,7 @@ std::string check_realtime_options(const RealtimeOptions& options, bool rtf_give
 std::vector<std::string> realtime_arguments(const RealtimeOptions& options) {
   std::vector<std::string> out = {"--mode", options.mode};
   for (const auto& policy : options.overrun_policies) out.insert(out.end(), {"--overrun", policy});
+  for (const auto& policy : options.stale_policies) out.insert(out.end(), {"--stale", policy});
   for (const auto& rig : options.free_running) out.insert(out.end(), {"--free-running", rig});
   if (options.rt_priority > 0) {
     out.insert(out.end(), {"--rt-priority", std::to_string(options.rt_priority)});
@@ -209,13 +228,16 @@ void StatusPublisher::stop() {
 }
 
 bool StatusPublisher::set_state(hil::LifecycleState state, const std::string& message) {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (status_.state() == state && status_.message().to_string() == message) return false;
-    status_.state(state);
-    status_.message(message.substr(0, 255));
-  }
+  if (!update_state(state, message)) return false;
   publish();
+  return true;
+}
+
+bool StatusPublisher::update_state(hil::LifecycleState state, const std::string& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (status_.state() == state && status_.message().to_string() == message) return false;
+  status_.state(state);
+  status_.message(message.substr(0, 255));
   return true;
 }
 
@@ -292,9 +314,14 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
           status.compute(to_idl(compute_.stats()));
           status.state_to_delta(to_idl(state_to_delta_.stats()));
           status.input_age(to_idl(input_age_.stats()));
+          status.stale_inputs(stale_inputs_.load());
+          status.input_max_age_ns(input_max_age_ns_);
         }
       },
-      [this] { check_clock_alive(); });
+      [this] {
+        check_clock_alive();
+        check_latest_input();
+      });
   status_->start();
 }
 
@@ -308,11 +335,14 @@ NodeRuntime::~NodeRuntime() {
 }
 
 void NodeRuntime::check_clock_alive() {
-  // The clock's heartbeat, once seen during a run, must keep coming.
+  // The clock's heartbeat, once seen after the configuration was accepted (the wait for the peers
+  // included: that wait lasts as long as the clock's), must keep coming.
   const std::int64_t seen = clock_seen_ns_.load();
-  const hil::LifecycleState state = status_->state();
-  const bool in_run =
-      state == hil::STATE_READY || state == hil::STATE_RUNNING || state == hil::STATE_PAUSED;
+  bool in_run;
+  {
+    std::lock_guard<std::mutex> lock(lifecycle_mutex_);
+    in_run = lifecycle_.configured() && !lifecycle_.ended();
+  }
   if (!in_run || seen == 0 || ended_.load()) return;
   const auto age = std::chrono::nanoseconds(monotonic_ns() - seen);
   if (age > timing_.peer_lost) {
@@ -337,10 +367,165 @@ void NodeRuntime::wait_status_delivered(std::chrono::milliseconds timeout) {
   status_->wait_delivered(timeout);
 }
 
-void NodeRuntime::set_state(hil::LifecycleState state, const std::string& message) {
-  if (status_->set_state(state, message)) {
-    log_->debug("state {}{}", lifecycle_state_name(state), message.empty() ? "" : ": " + message);
+namespace {
+hil::LifecycleState to_idl_state(LifecyclePhase phase) {
+  switch (phase) {
+    case LifecyclePhase::kStarting:
+      return hil::STATE_STARTING;
+    case LifecyclePhase::kReady:
+      return hil::STATE_READY;
+    case LifecyclePhase::kRunning:
+      return hil::STATE_RUNNING;
+    case LifecyclePhase::kPaused:
+      return hil::STATE_PAUSED;
+    case LifecyclePhase::kFinished:
+      return hil::STATE_FINISHED;
+    case LifecyclePhase::kError:
+      return hil::STATE_ERROR;
   }
+  return hil::STATE_ERROR;
+}
+}  // namespace
+
+Lifecycle::Transition NodeRuntime::apply(LifecycleEvent event, const std::string& message) {
+  Lifecycle::Transition t{};
+  bool publish = false;
+  {
+    // The state machine and the status field change together, so two events on two threads
+    // cannot publish their states in the opposite order; the write itself is outside the lock.
+    std::lock_guard<std::mutex> lock(lifecycle_mutex_);
+    t = lifecycle_.apply(event);
+    if (t.legal && (t.changed() || !message.empty())) {
+      publish = status_->update_state(to_idl_state(t.to), message);
+    }
+  }
+  if (publish) status_->publish();
+  if (t.changed()) {
+    log_->debug("state {} -> {} ({}){}", to_string(t.from), to_string(t.to), to_string(event),
+                message.empty() ? "" : ": " + message);
+  } else if (!t.legal) {
+    log_->debug("lifecycle: {} ignored in state {}", to_string(event), to_string(t.from));
+  }
+  return t;
+}
+
+LifecyclePhase NodeRuntime::phase() const {
+  std::lock_guard<std::mutex> lock(lifecycle_mutex_);
+  return lifecycle_.phase();
+}
+
+bool NodeRuntime::started() const {
+  std::lock_guard<std::mutex> lock(lifecycle_mutex_);
+  return lifecycle_.started();
+}
+
+void NodeRuntime::wait_for_peers() {
+  std::string shown;
+  auto next_notice = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  const auto deadline = std::chrono::steady_clock::now() + timing_.match_timeout;
+  while (true) {
+    const std::string missing = peer_check_ ? peer_check_() : std::string();
+    if (missing.empty()) break;
+    if (missing != shown) {
+      shown = missing;
+      // Only the message changes (STARTING stays): the clock's waiting line shows it.
+      std::lock_guard<std::mutex> lock(lifecycle_mutex_);
+      if (!lifecycle_.ended() &&
+          status_->update_state(hil::STATE_STARTING, "waiting for " + missing)) {
+        status_->publish();
+      }
+    }
+    if (ended_.load() || Shutdown::requested()) return;  // wait_for_end() says how it ended
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) {
+      fail("peers did not match within " +
+           std::to_string(
+               std::chrono::duration_cast<std::chrono::seconds>(timing_.match_timeout).count()) +
+           " s: waiting for " + missing);
+      return;
+    }
+    if (now >= next_notice) {
+      log_->info("waiting for {}", missing);
+      next_notice = now + std::chrono::seconds(2);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (const char* delay = std::getenv("HIL_FAULT_READY_DELAY_MS"); delay != nullptr) {
+    // Fault hook: READY late, after the match (a rig whose start-up is slow). Bounded: 0..60 s.
+    const long ms = std::clamp(std::strtol(delay, nullptr, 10), 0L, 60000L);
+    log_->warn("fault hook HIL_FAULT_READY_DELAY_MS: READY {} ms late", ms);
+    wait_until([] { return false; }, std::chrono::milliseconds(ms));
+  }
+  apply(LifecycleEvent::kPeersMatched);
+}
+
+void NodeRuntime::watch_latest_input(const char* topic, const std::string& writer,
+                                     double max_age_periods, double silence_s) {
+  watched_topic_ = topic;
+  watched_writer_ = writer;
+  input_max_age_ns_ =
+      static_cast<std::int64_t>(max_age_periods * static_cast<double>(run_config_.dt_ns()));
+  input_silence_ns_ = static_cast<std::int64_t>(silence_s * 1e9);
+  log_->info("watchdog: {} from {}: stale beyond {} us, silence beyond {} ms fails the run", topic,
+             writer, input_max_age_ns_ / 1000, input_silence_ns_ / 1'000'000);
+}
+
+void NodeRuntime::latest_input_arrived(std::int64_t arrival_ns) {
+  input_arrival_ns_.store(arrival_ns);
+}
+
+void NodeRuntime::latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns) {
+  const std::int64_t age = now_ns - arrival_ns;
+  input_age_.add(age);
+  if (input_max_age_ns_ > 0 && age > input_max_age_ns_) {
+    const std::uint64_t stale = stale_inputs_.fetch_add(1) + 1;
+    if (stale <= 3 || (stale & (stale - 1)) == 0) {  // the first few, then at powers of two
+      log_->warn("stale input: {} from {} was {} us old at use (limit {} us); {} stale step(s)",
+                 watched_topic_ != nullptr ? watched_topic_ : "input", watched_writer_, age / 1000,
+                 input_max_age_ns_ / 1000, stale);
+    }
+  }
+}
+
+void NodeRuntime::check_latest_input() {
+  // A rig that stops publishing (frozen, dead, unplugged) while the run goes on: the run fails
+  // within watchdog.rig_silence_s, naming it. Counted from tick 0 (or the resume), so a rig that
+  // never published is caught too; not while paused.
+  if (watched_topic_ == nullptr || input_silence_ns_ <= 0 || ended_.load()) return;
+  if (phase() != LifecyclePhase::kRunning) return;
+  const std::int64_t from = std::max(input_arrival_ns_.load(), input_watch_from_ns_.load());
+  if (from == 0) return;
+  const std::int64_t silent = monotonic_ns() - from;
+  if (silent > input_silence_ns_) {
+    fail("no new " + std::string(watched_topic_) + " sample from the " + watched_writer_ + " for " +
+         std::to_string(silent / 1'000'000) + " ms (watchdog.rig_silence_s " +
+         fmt::format("{:g}", static_cast<double>(input_silence_ns_) * 1e-9) + " s): the " +
+         watched_writer_ + " stopped or died");
+  }
+}
+
+bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) {
+  eprosima::fastrtps::rtps::InstanceHandle_t first;
+  {
+    std::lock_guard<std::mutex> lock(writers_mutex_);
+    const auto it =
+        std::find_if(topic_writers_.begin(), topic_writers_.end(),
+                     [&](const auto& entry) { return std::strcmp(entry.first, topic) == 0; });
+    if (it == topic_writers_.end()) {
+      topic_writers_.emplace_back(topic, info.publication_handle);
+      return true;
+    }
+    if (it->second == info.publication_handle) return true;
+    first = it->second;
+  }
+  // Outside the lock: fail() publishes the status.
+  reject(topic, info, "a second writer of this topic in the run");
+  if (!ended_.load()) {
+    fail("two writers of " + std::string(topic) + " in run " + std::to_string(run_id_.load()) +
+         ": " + dds::writer_guid(first) + " (first) and " + dds::writer_guid(info) +
+         " (is a second participant in this role running on the domain?)");
+  }
+  return false;
 }
 
 const Scenario& NodeRuntime::accept_run_config() {
@@ -377,12 +562,12 @@ const Scenario& NodeRuntime::accept_run_config() {
   } catch (const ScenarioError& e) {
     const std::string message =
         std::string("the run configuration's scenario is invalid: ") + e.what();
-    set_state(hil::STATE_ERROR, message);
+    apply(LifecycleEvent::kFailed, message);
     throw RunRefused(message);
   }
   if (scenario_digest(run_scenario) != config.scenario_digest().to_string()) {
     const std::string message = "the run configuration's digest does not match its scenario text";
-    set_state(hil::STATE_ERROR, message);
+    apply(LifecycleEvent::kFailed, message);
     throw RunRefused(message);
   }
   if (!options_.common.scenario.empty()) {
@@ -392,7 +577,7 @@ const Scenario& NodeRuntime::accept_run_config() {
           "refusing run " + std::to_string(config.run_id()) + ": its scenario differs from " +
           options_.common.scenario + ": " +
           describe_scenario_difference(to_toml(mine), config.scenario_toml());
-      set_state(hil::STATE_ERROR, message);
+      apply(LifecycleEvent::kFailed, message);
       throw RunRefused(message);
     }
   }
@@ -404,6 +589,7 @@ const Scenario& NodeRuntime::accept_run_config() {
   }
   self_free_running_.store(free_running(name_));
   realtime_.store(config.mode() == hil::CLOCK_MODE_REALTIME);
+  apply(LifecycleEvent::kConfigured);
   log_->info("run {}: scenario {} ({}), {} steps of {} ns", config.run_id(),
              config.scenario_name().to_string(), config.scenario_digest().to_string(),
              config.steps(), config.dt_ns());
@@ -425,8 +611,9 @@ void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period
   free_running_thread_ = std::thread([this, period = std::move(period)] {
     prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // wake at the deadline, not up to 50 us later
     const std::int64_t dt_ns = run_config_.dt_ns();
-    // The run starts with tick 0 (state RUNNING); the rig's own time starts there.
-    while (!stop_free_running_.load() && !ended_.load() && status_->state() != hil::STATE_RUNNING) {
+    // The run starts with tick 0; the rig's own time starts there. (Not "state == RUNNING": the
+    // state can be PAUSED by then, and a test of the state raced a late READY once.)
+    while (!stop_free_running_.load() && !ended_.load() && !started()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     const std::int64_t t0 = monotonic_ns();
@@ -438,7 +625,7 @@ void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
       }
       if (stop_free_running_.load() || ended_.load()) break;
-      if (status_->state() == hil::STATE_RUNNING) {
+      if (phase() == LifecyclePhase::kRunning) {
         const auto start = monotonic_ns();
         period(n);
         const auto end = monotonic_ns();
@@ -495,14 +682,16 @@ void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleIn
   }
   switch (tick.kind()) {
     case hil::TICK_STEP:
-      if (tick.stamp().step() == 0) set_state(hil::STATE_RUNNING);
+      if (tick.stamp().step() == 0 && apply(LifecycleEvent::kStarted).changed()) {
+        input_watch_from_ns_.store(monotonic_ns());
+      }
       if (on_tick_) on_tick_(tick);
       break;
     case hil::TICK_PAUSE:
-      set_state(hil::STATE_PAUSED);
+      apply(LifecycleEvent::kPaused);
       break;
     case hil::TICK_RESUME:
-      set_state(hil::STATE_RUNNING);
+      if (apply(LifecycleEvent::kResumed).changed()) input_watch_from_ns_.store(monotonic_ns());
       break;
     case hil::TICK_STOP:
       if (tick.abort()) {
@@ -563,9 +752,9 @@ void NodeRuntime::end(int exit_code, const std::string& reason) {
     ended_.store(true);
   }
   if (exit_code == kExitOk) {
-    set_state(hil::STATE_FINISHED);
+    apply(LifecycleEvent::kStopped);
   } else {
-    set_state(hil::STATE_ERROR, reason);
+    apply(LifecycleEvent::kFailed, reason);
     if (!reason.empty()) log_->error("{}", reason);
   }
   end_changed_.notify_all();
@@ -589,10 +778,11 @@ int NodeRuntime::wait_for_end() {
 }
 
 int run_node_main(int argc, char** argv, const std::string& name, const std::string& description,
-                  const NodeFactory& make_node) {
+                  const NodeFactory& make_node, const std::function<void(CLI::App&)>& add_options) {
   CLI::App app{description};
   NodeOptions options;
   add_node_options(app, options);
+  if (add_options) add_options(app);
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   auto log = make_logger(name, options.common.log_level, options.common.log_file);
   Shutdown::install();
@@ -603,12 +793,12 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     runtime = std::make_unique<NodeRuntime>(name, options, log);
     const Scenario& scenario = runtime->accept_run_config();
     node = make_node(*runtime, scenario);
-    runtime->set_state(hil::STATE_READY);
-    log->info("ready");
+    runtime->wait_for_peers();  // READY, unless the run ended meanwhile
+    if (runtime->phase() == LifecyclePhase::kReady) log->info("ready");
     status = runtime->wait_for_end();
   } catch (const ScenarioError& e) {
     log->error("{}", e.what());
-    if (runtime) runtime->set_state(hil::STATE_ERROR, e.what());
+    if (runtime) runtime->apply(LifecycleEvent::kFailed, e.what());
     status = kExitUsage;
   } catch (const RunRefused& e) {
     log->error("{}", e.what());
@@ -617,7 +807,7 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     status = kExitUsage;
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    if (runtime) runtime->set_state(hil::STATE_ERROR, e.what());
+    if (runtime) runtime->apply(LifecycleEvent::kFailed, e.what());
     status = Shutdown::requested() ? kExitInterrupted : kExitFailure;
   }
   exit_if_teardown_hangs(status);

@@ -67,6 +67,21 @@ const std::vector<RealParam>& real_params() {
       {"run.eval_start_s", "s", 0, 1e5, 1, HIL_REF(s.run.eval_start_s), "metrics window start"},
       {"run.eval_end_s", "s", 0, 1e5, 1, HIL_REF(s.run.eval_end_s),
        "metrics window end (<= duration)"},
+      // [watchdog]: inputs taken from a free-running rig (docs/rig-integration.md)
+      {"watchdog.state_max_age_periods", "periods", 1, 1e6, 1,
+       HIL_REF(s.watchdog.state_max_age_periods),
+       "controller: a PlantState of a free-running plant older than this many dt is stale"},
+      {"watchdog.command_max_age_periods", "periods", 1, 1e6, 1,
+       HIL_REF(s.watchdog.command_max_age_periods),
+       "actuator: the same for an ActuatorCommand of a free-running controller"},
+      {"watchdog.output_max_age_periods", "periods", 1, 1e6, 1,
+       HIL_REF(s.watchdog.output_max_age_periods),
+       "plant: the same for an ActuatorOutput (a free-running actuator, or a free-running plant's "
+       "input)"},
+      {"watchdog.rig_silence_s", "s", 0.01, 3600, 1, HIL_REF(s.watchdog.rig_silence_s),
+       "no new sample on a latest-sample input for this long: the run fails, naming the writer"},
+      {"watchdog.stale_fraction_warn", "-", 0, 1, 1, HIL_REF(s.watchdog.stale_fraction_warn),
+       "hil-run warns in its summary when a consumer's share of stale steps exceeds this"},
       // [aircraft]
       {"aircraft.mass_kg", "kg", 1, 1e7, 1, HIL_REF(s.aircraft.mass_kg), "m"},
       {"aircraft.pitch_inertia_kgm2", "kg m^2", 1, 1e10, 1, HIL_REF(s.aircraft.pitch_inertia_kgm2),

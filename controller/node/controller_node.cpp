@@ -49,10 +49,11 @@ class ControllerNode {
           on_state(state, info);
         });
     rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, !rig_);
-    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
-  }
-
-  bool wait_for_peers(std::chrono::milliseconds timeout) {
+    if (latest_state_) {
+      rt_.watch_latest_input(topics::kPlantState, names::kPlant,
+                             scenario.watchdog.state_max_age_periods,
+                             scenario.watchdog.rig_silence_s);
+    }
     bool recorder = false;
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) recorder = true;
@@ -60,13 +61,18 @@ class ControllerNode {
     // The actuator reads the commands; the recorder reads the diagnostics (they carry u and
     // gamma_d). Reliable readers only: a best-effort observer (hil-monitor)
     // matching first must not make this node READY before a consumer of the run is matched.
-    return rt_.wait_until(
-        [&] {
-          return command_writer_.matched_reliable_count() >= 1 &&
-                 state_reader_.matched_count() >= 1 &&
-                 (!recorder || diagnostics_writer_.matched_reliable_count() >= 1);
-        },
-        timeout);
+    rt_.set_peer_check([this, recorder]() -> std::string {
+      std::string missing;
+      auto add = [&](const std::string& what) { missing += (missing.empty() ? "" : ", ") + what; };
+      if (command_writer_.matched_reliable_count() < 1)
+        add(std::string("actuator reading ") + topics::kActuatorCommand);
+      if (state_reader_.matched_count() < 1)
+        add(std::string("plant writing ") + topics::kPlantState);
+      if (recorder && diagnostics_writer_.matched_reliable_count() < 1)
+        add(std::string("recorder reading ") + topics::kDiagnostics);
+      return missing;
+    });
+    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
   }
 
  private:
@@ -107,11 +113,13 @@ class ControllerNode {
         return;
       }
     }
+    if (!rt_.accept_writer(topics::kPlantState, info)) return;
     if (queue_ahead_) {
       queued_[state.stamp().step()] = state;
     } else {
       state_ = state;
       state_arrival_ns_ = monotonic_ns();
+      if (latest_state_) rt_.latest_input_arrived(state_arrival_ns_);
       have_state_ = true;
     }
     if (!rig_) compute_ready_steps();
@@ -132,7 +140,7 @@ class ControllerNode {
     }
     while (have_state_ && have_tick_ && latest_tick_ >= next_step_) {
       const auto start = monotonic_ns();
-      if (latest_state_) rt_.record_input_age(start - state_arrival_ns_);
+      if (latest_state_) rt_.latest_input_used(state_arrival_ns_, start);
       const std::uint64_t k = next_step_++;
       if (!latest_state_) have_state_ = false;
       compute(k, state_, start);
@@ -155,7 +163,7 @@ class ControllerNode {
       arrival_ns = state_arrival_ns_;
     }
     const auto start = monotonic_ns();
-    rt_.record_input_age(start - arrival_ns);
+    rt_.latest_input_used(arrival_ns, start);
     compute(n, state, start);
   }
 
@@ -249,12 +257,6 @@ int main(int argc, char** argv) {
   return run_node_main(
       argc, argv, names::kController, "hil-controller: the control law as a lockstep participant",
       [](NodeRuntime& rt, const Scenario& scenario) {
-        auto node = std::make_unique<ControllerNode>(rt, scenario);
-        if (!node->wait_for_peers(std::chrono::seconds(10))) {
-          throw std::runtime_error("peers did not match within 10 s (plant on " +
-                                   std::string(topics::kPlantState) + ", actuator on " +
-                                   std::string(topics::kActuatorCommand) + ")");
-        }
-        return std::shared_ptr<void>(std::move(node));
+        return std::shared_ptr<void>(std::make_shared<ControllerNode>(rt, scenario));
       });
 }

@@ -348,41 +348,24 @@ int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
       },
       /*every_step=*/false);  // the recorder steps on the samples; it needs only the start
   // READY only once the writers of all three topics are matched: a reliable volatile writer does
-  // not deliver to a reader it has not matched yet.
-  const auto deadline = std::chrono::steady_clock::now() + match_timeout;
-  struct Wait {
-    const char* topic;
-    std::function<std::size_t()> matched;
-    std::function<void(std::chrono::milliseconds)> wait;
-  };
-  auto make_wait = [](const char* topic, auto& reader) {
-    return Wait{
-        topic, [&reader] { return reader.matched_count(); },
-        [&reader](std::chrono::milliseconds timeout) { reader.wait_for_matched(1, timeout); }};
-  };
-  const Wait waits[] = {
-      make_wait(common::topics::kPlantState, state_reader_),
-      make_wait(common::topics::kActuatorOutput, output_reader_),
-      make_wait(common::topics::kDiagnostics, diagnostics_reader_),
-  };
-  for (const auto& wait : waits) {
-    while (wait.matched() == 0 && !runtime_.ended()) {
-      if (common::Shutdown::requested()) {
-        error = "interrupted while waiting for a writer of " + std::string(wait.topic);
-        return common::kExitInterrupted;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) {
-        error = "no writer of " + std::string(wait.topic) + " within " +
-                std::to_string(match_timeout.count()) + " ms";
-        runtime_.fail("recorder: " + error);
-        return runtime_.wait_for_end();
-      }
-      wait.wait(std::min(left, std::chrono::milliseconds(50)));
-    }
+  // not deliver to a reader it has not matched yet. The wait lasts as long as the clock's (its
+  // TICK_STOP ends it), bounded by the runtime's match timeout.
+  (void)match_timeout;
+  runtime_.set_peer_check([this]() -> std::string {
+    std::string missing;
+    auto add = [&](const char* who, const char* topic, std::size_t matched) {
+      if (matched == 0)
+        missing += (missing.empty() ? "" : ", ") + std::string(who) + " writing " + topic;
+    };
+    add("plant", common::topics::kPlantState, state_reader_.matched_count());
+    add("actuator", common::topics::kActuatorOutput, output_reader_.matched_count());
+    add("controller", common::topics::kDiagnostics, diagnostics_reader_.matched_count());
+    return missing;
+  });
+  runtime_.wait_for_peers();
+  if (common::Shutdown::requested() && !runtime_.ended()) {
+    error = "interrupted while waiting for the writers";
   }
-  if (!runtime_.ended()) runtime_.set_state(hil::STATE_READY);
   const int status = runtime_.wait_for_end();
   if (status != common::kExitOk && error.empty()) {
     std::lock_guard<std::mutex> lock(mutex_);

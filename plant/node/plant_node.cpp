@@ -6,10 +6,14 @@
 // free-running actuator: on tick k integrates [t_{k-1}, t_k] with the latest delta, publishes
 // PlantState k and acks k. Free-running itself (a simulated rig): its own loop at dt on its own
 // wall clock, integrating with the latest delta and stamping its own samples.
+#include <time.h>
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <mutex>
+#include <random>
 
 #include "hil/ActuatorOutput.h"
 #include "hil/ActuatorOutputPubSubTypes.h"
@@ -22,6 +26,33 @@ namespace {
 
 using namespace hil::common;
 namespace hdds = hil::common::dds;
+
+// The faults of hil-plant as a mock rig (free-running only): what a real rig does to a loop, so
+// every watchdog has a test without hardware. Times are the rig's own (n dt).
+struct MockRig {
+  std::int64_t latency_ns = 0;   // each state leaves this long after its period began ...
+  std::int64_t jitter_ns = 0;    // ... plus a uniform 0..jitter
+  std::uint64_t drop_every = 0;  // every Nth period publishes nothing (0: none)
+  std::int64_t freeze_at_ns =
+      -1;                       // from this rig time on, nothing is published (heartbeat goes on)
+  std::int64_t die_at_ns = -1;  // at this rig time the process kills itself (SIGKILL)
+};
+struct MockRigOptions {
+  double latency_us = 0, jitter_us = 0, freeze_at_s = -1, die_at_s = -1;
+  std::uint64_t drop_every = 0;
+  bool any() const {
+    return latency_us > 0 || jitter_us > 0 || freeze_at_s >= 0 || die_at_s >= 0 || drop_every > 0;
+  }
+  MockRig rig() const {
+    MockRig m;
+    m.latency_ns = static_cast<std::int64_t>(latency_us * 1e3);
+    m.jitter_ns = static_cast<std::int64_t>(jitter_us * 1e3);
+    m.drop_every = drop_every;
+    m.freeze_at_ns = freeze_at_s < 0 ? -1 : static_cast<std::int64_t>(freeze_at_s * 1e9);
+    m.die_at_ns = die_at_s < 0 ? -1 : static_cast<std::int64_t>(die_at_s * 1e9);
+    return m;
+  }
+};
 
 class PlantNode {
  public:
@@ -47,23 +78,38 @@ class PlantNode {
     // Lockstep: only the start (tick 0) matters to the plant; later states follow its own
     // integration. Real time: every tick (the latency is measured from it). A rig: none.
     rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, realtime_ && !rig_);
-    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
-  }
-
-  // Readers of PlantState in this run: the controller, and the recorder if it is in the barrier.
-  // Reliable readers only: a best-effort observer (hil-monitor) matching first must not make
-  // this node READY before a consumer of the run is matched (it would lose step 0).
-  bool wait_for_peers(std::chrono::milliseconds timeout) {
+    if (rig_ || rig_actuator_) {
+      rt_.watch_latest_input(topics::kActuatorOutput, names::kActuator,
+                             scenario.watchdog.output_max_age_periods,
+                             scenario.watchdog.rig_silence_s);
+    }
+    // Readers of PlantState in this run: the controller, and the recorder if it is in the
+    // barrier. Reliable readers only: a best-effort observer (hil-monitor) matching first must not
+    // make this node READY before a consumer of the run is matched (it would lose step 0).
     std::size_t readers = 1;
     for (const auto& name : rt_.run_config().required()) {
       if (name.to_string() == names::kRecorder) ++readers;
     }
-    return rt_.wait_until(
-        [&] {
-          return state_writer_.matched_reliable_count() >= readers &&
-                 output_reader_.matched_count() >= 1;
-        },
-        timeout);
+    rt_.set_peer_check([this, readers]() -> std::string {
+      std::string missing;
+      if (const std::size_t n = state_writer_.matched_reliable_count(); n < readers) {
+        missing = std::string(readers > 1 ? "controller and recorder" : "controller") +
+                  " reading " + topics::kPlantState + " (" + std::to_string(n) + " of " +
+                  std::to_string(readers) + " reliable readers)";
+      }
+      if (output_reader_.matched_count() < 1) {
+        missing += (missing.empty() ? "" : ", ") + std::string("actuator writing ") +
+                   topics::kActuatorOutput;
+      }
+      return missing;
+    });
+  }
+
+  // Called before the rig thread starts (after READY would race tick 0; before is harmless: the
+  // loop waits for tick 0).
+  void start_rig(const MockRig& mock) {
+    mock_ = mock;
+    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
   }
 
  private:
@@ -104,7 +150,7 @@ class PlantNode {
     while (!ended_ && next_step_ + 1 <= latest_tick_ && next_step_ + 1 < steps_) {
       if (!have_delta_) return;  // no delta from the rig yet: the step waits (an overrun)
       const auto start = monotonic_ns();
-      rt_.record_input_age(start - delta_arrival_ns_);
+      rt_.latest_input_used(delta_arrival_ns_, start);
       const std::uint64_t k = ++next_step_;
       if (!integrate(k - 1, latest_delta_)) return;
       publish_state(k);
@@ -143,15 +189,18 @@ class PlantNode {
               ? rt_.accept_rig_stamp(output.stamp(), topics::kActuatorOutput, info, last)
               : rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, std::nullopt);
       if (!accepted || !delta_in_range(output, info)) return;
+      if (!rt_.accept_writer(topics::kActuatorOutput, info)) return;
       latest_delta_ = output.delta_rad();
       delta_step_ = output.stamp().step();
       delta_arrival_ns_ = monotonic_ns();
+      rt_.latest_input_arrived(delta_arrival_ns_);
       have_delta_ = true;
       if (rig_actuator_) step_on_latest_delta();
       return;
     }
     if (!rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, next_step_)) return;
     if (!delta_in_range(output, info)) return;
+    if (!rt_.accept_writer(topics::kActuatorOutput, info)) return;
     const auto start = monotonic_ns();
     const std::uint64_t k = next_step_++;
     if (const auto& arrival = tick_arrival_ns_[k % tick_arrival_ns_.size()];
@@ -173,6 +222,12 @@ class PlantNode {
   // The lock covers only the copy of the input, never a DDS write (see the controller's); only this
   // thread integrates and publishes in a free-running plant.
   void free_running_period(std::uint64_t n) {
+    const std::int64_t period_start_ns = monotonic_ns();
+    if (mock_.die_at_ns >= 0 && static_cast<std::int64_t>(n) * dt_ns_ >= mock_.die_at_ns) {
+      rt_.log().warn("mock rig: dying at period {} (--mock-die-at-s)", n);
+      rt_.log().flush();
+      std::raise(SIGKILL);  // a rig that dies: no status, no goodbye
+    }
     double delta_rad;
     std::int64_t arrival_ns;
     bool have_delta;
@@ -184,13 +239,30 @@ class PlantNode {
       have_delta = have_delta_;
     }
     if (n > 0 && have_delta) {
-      rt_.record_input_age(monotonic_ns() - arrival_ns);
+      rt_.latest_input_used(arrival_ns, monotonic_ns());
       const std::uint64_t periods = n - rig_step_;  // > 1 after missed deadlines
       for (std::uint64_t i = 0; i < periods; ++i) {
         if (!integrate(rig_step_ + i, delta_rad)) return;
       }
     }
     rig_step_ = n;
+    if (mock_.freeze_at_ns >= 0 && static_cast<std::int64_t>(n) * dt_ns_ >= mock_.freeze_at_ns) {
+      if (!mock_frozen_) rt_.log().warn("mock rig: frozen from period {} (--mock-freeze-at-s)", n);
+      mock_frozen_ = true;  // alive (heartbeat goes on) but publishing nothing: a frozen rig
+      return;
+    }
+    if (mock_.drop_every > 0 && n % mock_.drop_every == mock_.drop_every - 1) return;  // dropped
+    if (mock_.latency_ns > 0 || mock_.jitter_ns > 0) {
+      // The rig's own latency: the sample leaves latency + U(0, jitter) after the period began.
+      const std::int64_t jitter = mock_.jitter_ns > 0 ? std::uniform_int_distribution<std::int64_t>(
+                                                            0, mock_.jitter_ns)(mock_random_)
+                                                      : 0;
+      const std::int64_t until = period_start_ns + mock_.latency_ns + jitter;
+      timespec ts{static_cast<time_t>(until / 1'000'000'000),
+                  static_cast<long>(until % 1'000'000'000)};
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      }
+    }
     publish_state(n);
   }
 
@@ -219,20 +291,50 @@ class PlantNode {
   std::int64_t delta_arrival_ns_ = 0;
   bool have_delta_ = false;
   std::uint64_t rig_step_ = 0;
+  // The mock rig's faults (free-running only; set before the rig thread starts).
+  MockRig mock_;
+  bool mock_frozen_ = false;
+  std::mt19937_64 mock_random_{1};
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  MockRigOptions mock;
   return run_node_main(
       argc, argv, names::kPlant, "hil-plant: the aircraft plant as a lockstep participant",
-      [](NodeRuntime& rt, const Scenario& scenario) {
-        auto node = std::make_unique<PlantNode>(rt, scenario);
-        if (!node->wait_for_peers(std::chrono::seconds(10))) {
-          throw std::runtime_error("peers did not match within 10 s (controller on " +
-                                   std::string(topics::kPlantState) + ", actuator on " +
-                                   std::string(topics::kActuatorOutput) + ")");
+      [&mock](NodeRuntime& rt, const Scenario& scenario) {
+        if (mock.any() && !rt.free_running(names::kPlant)) {
+          throw RunRefused(
+              "--mock-* faults need a free-running plant (hil-run --mode realtime "
+              "--free-running plant)");
         }
+        auto node = std::make_unique<PlantNode>(rt, scenario);
+        node->start_rig(mock.rig());
         return std::shared_ptr<void>(std::move(node));
+      },
+      [&mock](CLI::App& app) {
+        auto* group = app.add_option_group("mock rig",
+                                           "faults of a free-running plant standing in for a rig "
+                                           "(tests, docs/rig-integration.md)");
+        group
+            ->add_option("--mock-latency-us", mock.latency_us,
+                         "each state is published this long after its period began")
+            ->check(CLI::Range(0.0, 1e6));
+        group
+            ->add_option("--mock-jitter-us", mock.jitter_us,
+                         "plus a uniform random 0..this (seeded: the same every run)")
+            ->check(CLI::Range(0.0, 1e6));
+        group
+            ->add_option("--mock-drop-every", mock.drop_every, "every Nth period publishes nothing")
+            ->check(CLI::Range(static_cast<std::uint64_t>(2), static_cast<std::uint64_t>(1000000)));
+        group
+            ->add_option("--mock-freeze-at-s", mock.freeze_at_s,
+                         "from this rig time on publish nothing, heartbeat alive (a frozen rig)")
+            ->check(CLI::Range(0.0, 1e5));
+        group
+            ->add_option("--mock-die-at-s", mock.die_at_s,
+                         "at this rig time the process kills itself with SIGKILL (a dead rig)")
+            ->check(CLI::Range(0.0, 1e5));
       });
 }

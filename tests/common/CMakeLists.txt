@@ -15,3 +15,4 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scenario.cmake)
 endif()
 
 hil_add_gtest(NAME timing_test SOURCES timing_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)
+hil_add_gtest(NAME lifecycle_test SOURCES lifecycle_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)

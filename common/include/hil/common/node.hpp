@@ -25,6 +25,7 @@
 #include "hil/StepAck.h"
 #include "hil/StepAckPubSubTypes.h"
 #include "hil/common/dds/participant.hpp"
+#include "hil/common/lifecycle.hpp"
 #include "hil/common/process.hpp"
 #include "hil/common/scenario.hpp"
 #include "hil/common/timing.hpp"
@@ -56,11 +57,14 @@ inline constexpr const char* kDiagnostics = "hil/controller/diagnostics";
 }  // namespace topics
 
 // Timing of the protocol. Heartbeats every 100 ms; a peer silent for `peer_lost` is dead.
+// The wait for the peers' endpoints has no timeout of its own: it lasts while the clock waits
+// (hil-clock --wait-timeout-s, which ends it with TICK_STOP) and the clock's heartbeat comes, so
+// one timeout governs every participant's wait. `match_timeout` is only a last bound.
 struct NodeTiming {
   std::chrono::milliseconds heartbeat{100};
   std::chrono::milliseconds peer_lost{500};
-  std::chrono::milliseconds config_timeout{15000};  // wait for the run configuration
-  std::chrono::milliseconds match_timeout{10000};   // wait for the peers' endpoints
+  std::chrono::milliseconds config_timeout{15000};   // wait for the run configuration
+  std::chrono::milliseconds match_timeout{3600000};  // last bound on the wait for the peers
 };
 
 // Command-line options of a node: the common flags plus the transport extras.
@@ -75,15 +79,17 @@ void add_node_options(CLI::App& app, NodeOptions& options);
 struct RealtimeOptions {
   std::string mode = "lockstep";              // lockstep | realtime
   std::vector<std::string> overrun_policies;  // NAME=soft|hard
+  std::vector<std::string> stale_policies;    // NAME=soft|hard: a consumer's stale rig input
   std::vector<std::string> free_running;      // rigs outside the barrier
   int rt_priority = 0;                        // SCHED_FIFO priority of the clock's ticker
   int spin_us = 0;  // the ticker sleeps until this long before a deadline, then spins
   bool realtime() const { return mode == "realtime"; }
   bool is_free_running(const std::string& participant) const;
-  bool hard(const std::string& participant) const;  // its overrun policy is hard
+  bool hard(const std::string& participant) const;        // its overrun policy is hard
+  bool stale_hard(const std::string& participant) const;  // its stale-input policy is hard
 };
-// Registers --mode, --overrun, --free-running, --rt-priority and --spin-us (`who` names the
-// ticker's owner in the help: "the ticker", "the clock's ticker").
+// Registers --mode, --overrun, --stale, --free-running, --rt-priority and --spin-us (`who` names
+// the ticker's owner in the help: "the ticker", "the clock's ticker").
 void add_realtime_options(CLI::App& app, RealtimeOptions& options);
 // "" if the options hold together, else why not (--free-running needs --mode realtime; --rtf is
 // lockstep's pacing).
@@ -127,6 +133,8 @@ class StatusPublisher {
 
   // Returns false (and publishes nothing) if state and message are unchanged.
   bool set_state(hil::LifecycleState state, const std::string& message);
+  // The same without publishing (the caller publishes, outside its own locks).
+  bool update_state(hil::LifecycleState state, const std::string& message);
   hil::LifecycleState state() const;
   void publish();
   void stop();
@@ -202,8 +210,41 @@ class NodeRuntime {
   // others' completion is implied by causality (docs/lockstep.md), so they publish nothing.
   void ack(std::uint64_t step, std::int64_t compute_ns, bool ok = true);
 
-  // Lifecycle state published in the heartbeat (and at once on change).
-  void set_state(hil::LifecycleState state, const std::string& message = "");
+  // The participant's lifecycle (hil/common/lifecycle.hpp): every change of state goes through
+  // one state machine with legal transitions only, and is published at once. `message` becomes the
+  // status message (the reason of an ERROR). Any thread.
+  Lifecycle::Transition apply(LifecycleEvent event, const std::string& message = "");
+  LifecyclePhase phase() const;
+  bool started() const;  // tick 0 of this run was seen
+
+  // What the participant needs matched before it is READY: `missing()` returns "" when every
+  // endpoint is matched, else what is missing ("controller on hil/plant/state, ..."). Set by the
+  // node before wait_for_peers().
+  void set_peer_check(std::function<std::string()> missing) { peer_check_ = std::move(missing); }
+  // Waits until the peer check passes, then READY. The status message says what it waits for
+  // meanwhile (the clock's waiting line shows it). No timeout of its own: it ends when the clock
+  // stops the run (its --wait-timeout-s), the clock is lost, or a signal; then it returns and
+  // wait_for_end() gives the exit status. The fault hook HIL_FAULT_READY_DELAY_MS (environment)
+  // delays READY after the match, to force the order "tick 0 before READY" in a test.
+  void wait_for_peers();
+
+  // The watchdog of a latest-sample input (a free-running rig's samples, docs/rig-integration.md):
+  // `topic` from `writer` (a role name). A step that uses a sample older than max_age_periods x dt
+  // counts as stale (ParticipantStatus.stale_inputs); no new sample for `silence_s` while running
+  // fails the run, naming the writer. Call before READY.
+  void watch_latest_input(const char* topic, const std::string& writer, double max_age_periods,
+                          double silence_s);
+  // A sample of the watched input was accepted (listener thread).
+  void latest_input_arrived(std::int64_t arrival_ns);
+  // A step used the latest sample, which arrived at `arrival_ns`: its age is recorded (input_age)
+  // and judged against the limit.
+  void latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns);
+  std::uint64_t stale_inputs() const { return stale_inputs_.load(); }
+
+  // One writer per data topic in a run: the first writer whose sample passed every check owns the
+  // topic; a valid sample from another writer (a second plant, a forgotten simulation next to the
+  // rig) fails the run naming both writers. Call after the sample's checks, before using it.
+  bool accept_writer(const char* topic, const dds::SampleInfo& info);
   // Waits (bounded) until the status readers acknowledged the last status sample.
   void wait_status_delivered(std::chrono::milliseconds timeout);
   void set_last_step(std::uint64_t step) { last_step_.store(step); }
@@ -236,6 +277,7 @@ class NodeRuntime {
 
  private:
   void check_clock_alive();
+  void check_latest_input();
   void on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info);
   void end(int exit_code, const std::string& reason);
 
@@ -261,6 +303,24 @@ class NodeRuntime {
   std::thread free_running_thread_;
 
   std::function<void(const hil::ClockTick&)> on_tick_;
+  std::function<std::string()> peer_check_;
+
+  mutable std::mutex lifecycle_mutex_;
+  Lifecycle lifecycle_;
+
+  // The latest-sample input's watchdog (watch_latest_input).
+  const char* watched_topic_ = nullptr;
+  std::string watched_writer_;
+  std::int64_t input_max_age_ns_ = 0;
+  std::int64_t input_silence_ns_ = 0;
+  std::atomic<std::int64_t> input_arrival_ns_{0};  // the latest sample's arrival
+  std::atomic<std::int64_t> input_watch_from_ns_{
+      0};  // tick 0 or the resume: silence counts from here
+  std::atomic<std::uint64_t> stale_inputs_{0};
+
+  // The writer of each data topic (accept_writer); guarded by writers_mutex_.
+  std::mutex writers_mutex_;
+  std::vector<std::pair<const char*, eprosima::fastrtps::rtps::InstanceHandle_t>> topic_writers_;
 
   Scenario scenario_;
   hil::RunConfig run_config_;
@@ -284,8 +344,12 @@ class NodeRuntime {
 // waits for the end of the run. The participant is deleted before the node, so no callback outlives
 // it. Exit status: 0 finished, 1 failed, 2 bad flags / bad scenario / refused configuration, 130
 // signal.
+// `add_options` registers the node's own flags (hil-plant's mock-rig faults), if any. The node
+// sets its peer check (NodeRuntime::set_peer_check) in `make_node`; run_node_main waits for the
+// peers (NodeRuntime::wait_for_peers) after it.
 using NodeFactory = std::function<std::shared_ptr<void>(NodeRuntime&, const Scenario&)>;
 int run_node_main(int argc, char** argv, const std::string& name, const std::string& description,
-                  const NodeFactory& make_node);
+                  const NodeFactory& make_node,
+                  const std::function<void(CLI::App&)>& add_options = {});
 
 }  // namespace hil::common

@@ -39,12 +39,26 @@ struct RunSettings {
   int output_delay_steps = 0;   // link delay actuator -> plant, in steps
 };
 
+// Watchdogs on the inputs a participant takes from a free-running rig (latest-sample links,
+// docs/rig-integration.md). In the barrier an input cannot be stale: the step waits for it, and the
+// clock's step timeout and heartbeats judge the wait.
+struct WatchdogSettings {
+  double state_max_age_periods = 5;  // PlantState from a free-running plant, at the controller
+  double command_max_age_periods =
+      5;  // ActuatorCommand from a free-running controller, at the actuator
+  double output_max_age_periods = 5;  // ActuatorOutput at the plant (a free-running actuator, or
+                                      // the barrier's actuator feeding a free-running plant)
+  double rig_silence_s = 0.5;         // no new sample from a rig for this long: the run fails
+  double stale_fraction_warn = 0.01;  // hil-run's summary warns above this share of stale steps
+};
+
 struct Scenario {
   std::string source_file;  // path it was loaded from ("" if built in code)
   std::string name = "unnamed";
   std::string description;
 
   RunSettings run;
+  WatchdogSettings watchdog;
 
   plant::AircraftData aircraft = plant::stevens_medium_transport();
   plant::AeroScale aero_scale;  // applied to the plant only: the controller keeps the nominal model
