@@ -123,7 +123,101 @@ nlohmann::json realtime_metrics(const std::map<std::string, launcher::PeerStatus
   out["compute_ns"] = compute;
   out["input_age_ns"] = age;
   out["rig_missed_periods"] = rig_overruns;
+  // The watchdog of every consumer of a latest-sample input: its steps on a stale sample.
+  nlohmann::json stale = nlohmann::json::object();
+  for (const auto& [name, peer] : peers) {
+    if (peer.input_max_age_ns <= 0 || peer.input_age.count() == 0) continue;
+    const auto steps = peer.input_age.count();
+    stale[name] = {
+        {"steps", steps},
+        {"stale", peer.stale_inputs},
+        {"fraction", static_cast<double>(peer.stale_inputs) / static_cast<double>(steps)},
+        {"max_age_ns", peer.input_max_age_ns}};
+  }
+  out["stale_inputs"] = stale;
   return out;
+}
+
+// The loop's health (real time) and its warnings: what hil-run's summary prints under the
+// metrics. A run whose inputs were stale for more than watchdog.stale_fraction_warn of a
+// consumer's steps, or whose overruns or missed periods are not zero, says so.
+std::vector<std::string> loop_warnings(const nlohmann::json& m, double stale_fraction_warn) {
+  std::vector<std::string> out;
+  if (!m.contains("realtime")) return out;
+  const auto& rt = m["realtime"];
+  for (const auto& [name, s] : rt["stale_inputs"].items()) {
+    const double fraction = s["fraction"].get<double>();
+    if (fraction > stale_fraction_warn) {
+      char text[256];
+      std::snprintf(
+          text, sizeof text,
+          "%s used a stale input at %.2f%% of its steps (%llu of %llu older than %.3g ms; "
+          "watchdog.stale_fraction_warn %.3g%%)",
+          name.c_str(), 100.0 * fraction,
+          static_cast<unsigned long long>(s["stale"].get<std::uint64_t>()),
+          static_cast<unsigned long long>(s["steps"].get<std::uint64_t>()),
+          static_cast<double>(s["max_age_ns"].get<std::int64_t>()) * 1e-6,
+          100.0 * stale_fraction_warn);
+      out.emplace_back(text);
+    }
+  }
+  if (rt["overruns"].contains("total") && rt["overruns"]["total"].is_number() &&
+      rt["overruns"]["total"].get<std::uint64_t>() > 0) {
+    out.push_back(std::to_string(rt["overruns"]["total"].get<std::uint64_t>()) +
+                  " overrun(s): steps not finished when the next tick was due");
+  }
+  for (const auto& [name, missed] : rt["rig_missed_periods"].items()) {
+    if (missed.get<std::uint64_t>() > 0) {
+      out.push_back(name + " (free-running) missed " + std::to_string(missed.get<std::uint64_t>()) +
+                    " of its own periods");
+    }
+  }
+  return out;
+}
+
+std::string microseconds(const nlohmann::json& timing, const char* key) {
+  return std::to_string(timing[key].get<std::int64_t>() / 1000);
+}
+
+void print_loop_health(const nlohmann::json& m) {
+  if (!m.contains("realtime")) return;
+  const auto& rt = m["realtime"];
+  std::printf("\nloop health (real time)\n");
+  std::string overruns;
+  for (const auto& [name, count] : rt["overruns"].items()) {
+    if (name == "total" || count.is_null()) continue;
+    overruns +=
+        (overruns.empty() ? "" : ", ") + name + " " + std::to_string(count.get<std::uint64_t>());
+  }
+  const auto& total = rt["overruns"]["total"];
+  std::printf("  %-26s %s%s\n", "overruns", overruns.empty() ? "n/a" : overruns.c_str(),
+              total.is_number()
+                  ? (" (total " + std::to_string(total.get<std::uint64_t>()) + ")").c_str()
+                  : "");
+  if (rt["tick_jitter_ns"].is_object()) {
+    const auto& j = rt["tick_jitter_ns"];
+    std::printf("  %-26s p50 %s us, p99 %s us, max %s us\n", "tick jitter",
+                microseconds(j, "p50").c_str(), microseconds(j, "p99").c_str(),
+                microseconds(j, "max").c_str());
+  }
+  for (const auto& [name, age] : rt["input_age_ns"].items()) {
+    std::printf("  %-26s p50 %s us, p99 %s us, max %s us over %llu steps\n",
+                ("input age at " + name).c_str(), microseconds(age, "p50").c_str(),
+                microseconds(age, "p99").c_str(), microseconds(age, "max").c_str(),
+                static_cast<unsigned long long>(age["count"].get<std::uint64_t>()));
+  }
+  for (const auto& [name, s] : rt["stale_inputs"].items()) {
+    std::printf("  %-26s %llu of %llu steps (%.2f%%) older than %.3g ms\n",
+                ("stale at " + name).c_str(),
+                static_cast<unsigned long long>(s["stale"].get<std::uint64_t>()),
+                static_cast<unsigned long long>(s["steps"].get<std::uint64_t>()),
+                100.0 * s["fraction"].get<double>(),
+                static_cast<double>(s["max_age_ns"].get<std::int64_t>()) * 1e-6);
+  }
+  for (const auto& [name, missed] : rt["rig_missed_periods"].items()) {
+    std::printf("  %-26s %llu\n", ("missed periods of " + name).c_str(),
+                static_cast<unsigned long long>(missed.get<std::uint64_t>()));
+  }
 }
 
 std::string default_scenario() {
@@ -200,6 +294,10 @@ void print_summary(const nlohmann::json& m) {
                                      : std::to_string(p["rejected_samples"].get<std::uint64_t>());
     std::printf("%-12s %8s  %-20s %10s %9s\n", name.c_str(), pid.c_str(),
                 p["exit"].get<std::string>().c_str(), rss.c_str(), rejected.c_str());
+  }
+  print_loop_health(m);
+  if (m.contains("warnings")) {
+    for (const auto& w : m["warnings"]) std::printf("WARNING: %s\n", w.get<std::string>().c_str());
   }
 }
 
@@ -700,7 +798,9 @@ int main(int argc, char** argv) {
         failure_ns == 0) {
       next_wait_report_ns = now + kSecond;
       const auto peers = recorder->peers();
-      std::vector<std::string> missing;
+      // The participants missing (not seen, or not READY for a reason of their own) first; those
+      // that only wait for their peers' endpoints (STARTING, "waiting for ...") after them.
+      std::vector<std::string> missing, waiting_only;
       std::vector<std::string> waited(std::begin(kNodeNames), std::end(kNodeNames));
       waited.insert(waited.end(), opt.expect.begin(), opt.expect.end());
       for (const auto& name : waited) {
@@ -708,16 +808,26 @@ int main(int argc, char** argv) {
         const bool ext = external.count(name) != 0 ||
                          std::find(opt.expect.begin(), opt.expect.end(), name) != opt.expect.end();
         if (it == peers.end()) {
-          missing.push_back(name + (ext ? " (external, not seen yet)" : " (not seen yet)"));
+          missing.push_back(name +
+                            (ext ? " (external, not seen on domain " + std::to_string(domain) + ")"
+                                 : " (not seen yet)"));
+        } else if (it->second.state == hil::STATE_STARTING &&
+                   it->second.message.rfind("waiting for ", 0) == 0) {
+          waiting_only.push_back(name + " (" + it->second.message + ")");
         } else if (it->second.state != hil::STATE_READY && it->second.state != hil::STATE_RUNNING) {
           missing.push_back(name + " (" + common::lifecycle_state_name(it->second.state) +
                             (it->second.message.empty() ? "" : ": " + it->second.message) + ")");
         }
       }
-      if (!missing.empty()) {
+      auto join_all = [](const std::vector<std::string>& items) {
         std::string text;
-        for (const auto& m : missing) text += (text.empty() ? "" : ", ") + m;
-        log->info("waiting for {}", text);
+        for (const auto& item : items) text += (text.empty() ? "" : ", ") + item;
+        return text;
+      };
+      if (!missing.empty() || !waiting_only.empty()) {
+        log->info(
+            "waiting for {}{}{}", missing.empty() ? "their endpoints to match" : join_all(missing),
+            waiting_only.empty() ? "" : "; only waiting for their peers: ", join_all(waiting_only));
       }
     }
     if (recorder && now >= next_flush_ns) {
@@ -783,7 +893,9 @@ int main(int argc, char** argv) {
   const auto clock_peer = peers.find(common::names::kClock);
   if (clock_peer != peers.end() && !clock_peer->second.message.empty() &&
       clock_peer->second.state == hil::STATE_ERROR) {
-    failure += (failure.empty() ? "" : "; ") + std::string("clock: ") + clock_peer->second.message;
+    // The clock's reason says why the run ended; the first exit only says who went first.
+    failure = std::string("clock: ") + clock_peer->second.message +
+              (failure.empty() ? "" : "; first exit: " + failure);
   }
   for (const auto& [name, peer] : peers) {
     if (name != common::names::kClock && external.count(name) != 0 &&
@@ -814,6 +926,14 @@ int main(int argc, char** argv) {
   if (opt.realtime.realtime()) {
     m["realtime"] = realtime_metrics(peers, opt);
     m["overruns"] = m["realtime"]["overruns"]["total"];
+  }
+  {
+    nlohmann::json warnings = nlohmann::json::array();
+    for (const auto& w : loop_warnings(m, scenario.watchdog.stale_fraction_warn)) {
+      log->warn("{}", w);
+      warnings.push_back(w);
+    }
+    m["warnings"] = warnings;
   }
   m["steps_per_s"] = wall_time_s > 0 ? nlohmann::json(static_cast<double>(steps_done) / wall_time_s)
                                      : nlohmann::json(nullptr);

@@ -280,6 +280,8 @@ void Recorder::on_status(const hil::ParticipantStatus& status) {
   peer.tick_jitter = status.tick_jitter();
   peer.state_to_delta = status.state_to_delta();
   peer.input_age = status.input_age();
+  peer.stale_inputs = status.stale_inputs();
+  peer.input_max_age_ns = status.input_max_age_ns();
   peer.overruns_by_participant.clear();
   for (const auto& count : status.overruns_by_participant()) {
     peer.overruns_by_participant[count.participant().to_string()] = count.overruns();

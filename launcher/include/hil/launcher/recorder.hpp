@@ -53,6 +53,8 @@ struct PeerStatus {
   std::uint64_t overruns = 0;
   hil::TimingSummary compute, tick_jitter, state_to_delta, input_age;
   std::map<std::string, std::uint64_t> overruns_by_participant;  // the clock's
+  std::uint64_t stale_inputs = 0;     // a consumer of a rig: steps on a stale sample
+  std::int64_t input_max_age_ns = 0;  // its limit
 };
 
 // How a recorder other than hil-run's reads (hil-monitor record). The defaults are hil-run's.
