@@ -30,7 +30,8 @@ class ActuatorNode {
         dt_ns_(scenario.dt_ns()),
         dt_s_(static_cast<double>(dt_ns_) * 1e-9),
         rig_(runtime.free_running(names::kActuator)),
-        rig_controller_(runtime.free_running(names::kController)) {
+        rig_controller_(runtime.free_running(names::kController)),
+        safe_state_(scenario.safe_state) {
     auto& p = rt_.participant();
     output_writer_ = p.make_writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
         topics::kActuatorOutput, rt_.data_qos());
@@ -66,7 +67,33 @@ class ActuatorNode {
       }
       return missing;
     });
+    rt_.set_end_hook([this] { go_safe(); });
     if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
+  }
+
+  // The end of the run, however it ended: one last ActuatorOutput with the safe command (the last
+  // delta held, or the neutral elevator) and status kSafeState, stamped the step after the last
+  // one computed, delivered (bounded) before the participant goes. A rig in the plant role applies
+  // it; the plant node and the recorders ignore it.
+  void go_safe() {
+    hil::ActuatorOutput output;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);  // mutex_ before safe_mutex_, as in compute()
+      std::lock_guard<std::mutex> last(safe_mutex_);
+      const std::uint64_t step = rig_ ? last_rig_step_ + 1 : next_step_;
+      output.stamp().run_id(rt_.run_id());
+      output.stamp().step(step);
+      output.stamp().t_ns(static_cast<std::int64_t>(step) * dt_ns_);
+      output.delta_rad(safe_state_.hold_last ? last_delta_rad_ : safe_state_.neutral_rad);
+      output.u_rad(last_u_rad_);
+      output.status(hil::actuator::kSafeState);
+    }
+    output_writer_.write(output);
+    const bool delivered = output_writer_.wait_for_acknowledgments(std::chrono::milliseconds(300));
+    rt_.log().info("safe state: delta {:.6g} deg ({}) sent as step {}{}",
+                   output.delta_rad() * 180.0 / 3.14159265358979323846,
+                   safe_state_.hold_last ? "last delta held" : "neutral",
+                   output.stamp().step(), delivered ? "" : " (not acknowledged within 300 ms)");
   }
 
  private:
@@ -143,6 +170,12 @@ class ActuatorNode {
     output.delta_rad(output_link_.pass(delta));
     output.u_rad(u_rad);
     output.status(chain_.status());
+    {
+      std::lock_guard<std::mutex> lock(safe_mutex_);
+      last_delta_rad_ = output.delta_rad();
+      last_u_rad_ = u_rad;
+      last_rig_step_ = k;
+    }
     output_writer_.write(output);
   }
 
@@ -154,6 +187,12 @@ class ActuatorNode {
   hdds::Writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_writer_;
   hdds::Reader<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_reader_;
   const bool rig_, rig_controller_;
+  const SafeStateSettings safe_state_;
+  // The last output, for the safe state (compute() runs under mutex_ or on the rig thread).
+  std::mutex safe_mutex_;
+  double last_delta_rad_ = 0.0;
+  double last_u_rad_ = 0.0;
+  std::uint64_t last_rig_step_ = 0;
   std::mutex mutex_;
   std::uint64_t next_step_ = 0;
   // Latest-sample input (a free-running controller, or this actuator free-running).

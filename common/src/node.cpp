@@ -764,6 +764,17 @@ void NodeRuntime::fail(const std::string& message) {
   end(kExitFailure, message);
 }
 
+void NodeRuntime::run_end_hook() {
+  if (!end_hook_) return;
+  auto hook = std::move(end_hook_);
+  end_hook_ = nullptr;
+  try {
+    hook();
+  } catch (const std::exception& e) {
+    log_->error("end of run: {}", e.what());
+  }
+}
+
 int NodeRuntime::wait_for_end() {
   std::unique_lock<std::mutex> lock(end_mutex_);
   while (!ended_.load()) {
@@ -796,6 +807,7 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     runtime->wait_for_peers();  // READY, unless the run ended meanwhile
     if (runtime->phase() == LifecyclePhase::kReady) log->info("ready");
     status = runtime->wait_for_end();
+    runtime->run_end_hook();  // the safe state
   } catch (const ScenarioError& e) {
     log->error("{}", e.what());
     if (runtime) runtime->apply(LifecycleEvent::kFailed, e.what());
@@ -810,6 +822,7 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     if (runtime) runtime->apply(LifecycleEvent::kFailed, e.what());
     status = Shutdown::requested() ? kExitInterrupted : kExitFailure;
   }
+  if (runtime && node) runtime->run_end_hook();  // a failure after the node existed: safe state too
   exit_if_teardown_hangs(status);
   runtime.reset();  // deletes the participant and its endpoints: no callback runs after this
   node.reset();

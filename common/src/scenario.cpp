@@ -82,6 +82,9 @@ const std::vector<RealParam>& real_params() {
        "no new sample on a latest-sample input for this long: the run fails, naming the writer"},
       {"watchdog.stale_fraction_warn", "-", 0, 1, 1, HIL_REF(s.watchdog.stale_fraction_warn),
        "hil-run warns in its summary when a consumer's share of stale steps exceeds this"},
+      // [safe_state]
+      {"safe_state.neutral_deg", "deg", -90, 90, kDeg, HIL_REF(s.safe_state.neutral_rad),
+       "the actuator's command at the end of a run when safe_state.hold_last is false"},
       // [aircraft]
       {"aircraft.mass_kg", "kg", 1, 1e7, 1, HIL_REF(s.aircraft.mass_kg), "m"},
       {"aircraft.pitch_inertia_kgm2", "kg m^2", 1, 1e10, 1, HIL_REF(s.aircraft.pitch_inertia_kgm2),
@@ -239,6 +242,9 @@ struct BoolParam {
 
 const std::vector<BoolParam>& bool_params() {
   static const std::vector<BoolParam> table = {
+      {"safe_state.hold_last", [](Scenario& s) -> bool& { return s.safe_state.hold_last; },
+       "at the end of a run (stop, abort, lost clock or peer) the actuator holds its last delta; "
+       "false: it goes to safe_state.neutral_deg"},
       {"initial.trim", [](Scenario& s) -> bool& { return s.initial_trim; },
        "start from the trim at initial.gamma_deg (theta, q from trim)"},
       {"controller.dsc.freeze_zeta_while_limited",

@@ -63,6 +63,8 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
       common::topics::kActuatorOutput, qos,
       [this](const hil::ActuatorOutput& s, const common::dds::SampleInfo& info) {
         if (options_.on_output) options_.on_output(s, info);
+        // The actuator's safe command at the end of the run (status bit 16): not a step's output.
+        if ((s.status() & 16u) != 0u) return;
         if (!finite({s.delta_rad(), s.u_rad()})) {
           runtime_.reject(common::topics::kActuatorOutput, info,
                           "non-finite output at step " + std::to_string(s.stamp().step()));

@@ -95,6 +95,7 @@ LoopTap::LoopTap(common::dds::Participant& participant, OnStep on_step)
   output_reader_ = participant.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
       common::topics::kActuatorOutput, qos,
       [shared](const hil::ActuatorOutput& s, const hdds::SampleInfo&) {
+        if ((s.status() & 16u) != 0u) return;  // the actuator's safe state: not a step's output
         std::lock_guard<std::mutex> lock(shared->mutex);
         if (shared->closed) return;
         shared->latest.delta_rad = s.delta_rad();

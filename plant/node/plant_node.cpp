@@ -181,6 +181,17 @@ class PlantNode {
 
   void on_output(const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if ((output.status() & hil::actuator::kSafeState) != 0u) {
+      // The actuator's safe command at the end of the run: not a step's output. A free-running
+      // plant (a rig) holds it from now on; in the barrier the run is over, nothing to do.
+      if (output.stamp().run_id() != rt_.run_id() || !std::isfinite(output.delta_rad()) ||
+          std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
+        return;
+      }
+      rt_.log().info("actuator safe state: delta {:.6g} deg", output.delta_rad() * 180.0 / 3.14159265358979323846);
+      if (rig_) latest_delta_ = output.delta_rad();
+      return;
+    }
     if (rig_ || rig_actuator_) {
       // The latest sample counts, whichever step it names.
       const auto last = have_delta_ ? std::optional<std::uint64_t>(delta_step_) : std::nullopt;

@@ -476,6 +476,9 @@ class Plant {
 
   void on_output(const hil_ActuatorOutput& output, const dds_sample_info_t& info) {
     if (ended_) return;
+    // The actuator's safe command at the end of the run (status bit 16, ActuatorOutput.idl): not a
+    // step's output; this plant steps only in the barrier, so it has nothing to hold.
+    if ((output.status & 16u) != 0u) return;
     if (!accept_stamp(output.stamp, kActuatorOutput, info, next_step_)) return;
     if (!std::isfinite(output.delta_rad) || std::fabs(output.delta_rad) > kMaxDeflectionRad) {
       reject(kActuatorOutput, info,

@@ -17,6 +17,10 @@ enum StatusBit : std::uint32_t {
   kBacklashHolding = 2u,  // backlash: play not taken up, output held at delta_{k-1}
   kSaturated = 4u,        // saturation: input outside [min, max], output clamped
   kRateLimited = 8u,      // rate limit: |u - delta_{k-1}| > rate dt, step clamped
+  // Not a stage's: the actuator node's last sample of a run, the safe command it goes to on stop,
+  // abort, lost clock or lost peer (scenario safe_state.*, docs/rig-integration.md). Its stamp is
+  // the step after the last one computed; consumers apply it (a rig) or ignore it, never count it.
+  kSafeState = 16u,
 };
 
 // One stage of the chain. Implementations are deterministic functions of (params, history,

@@ -268,6 +268,13 @@ class NodeRuntime {
   // signals.
   bool wait_until(const std::function<bool()>& condition, std::chrono::milliseconds timeout);
 
+  // The node's safe state (the actuator's safe command): run once by run_node_main when the run
+  // has ended, however it ended (stop, abort, lost clock or peer, signal, failure), on the main
+  // thread, before the participant is deleted. A SIGKILL runs nothing: a rig must also watch the
+  // clock itself (docs/rig-integration.md).
+  void set_end_hook(std::function<void()> hook) { end_hook_ = std::move(hook); }
+  void run_end_hook();
+
   // Ends the run with an error: status ERROR with `message`, wait_for_end returns kExitFailure.
   void fail(const std::string& message);
   // Blocks until TICK_STOP (exit 0, or 1 if the clock aborted), fail() (1), the clock's heartbeat
@@ -304,6 +311,7 @@ class NodeRuntime {
 
   std::function<void(const hil::ClockTick&)> on_tick_;
   std::function<std::string()> peer_check_;
+  std::function<void()> end_hook_;
 
   mutable std::mutex lifecycle_mutex_;
   Lifecycle lifecycle_;

@@ -52,6 +52,13 @@ struct WatchdogSettings {
   double stale_fraction_warn = 0.01;  // hil-run's summary warns above this share of stale steps
 };
 
+// What the actuator side commands when a run ends, however it ends (stop, abort, lost clock, lost
+// peer): the last delta held, or a neutral elevator.
+struct SafeStateSettings {
+  bool hold_last = true;     // true: hold the last delta; false: go to neutral_rad
+  double neutral_rad = 0.0;  // the neutral elevator
+};
+
 struct Scenario {
   std::string source_file;  // path it was loaded from ("" if built in code)
   std::string name = "unnamed";
@@ -59,6 +66,7 @@ struct Scenario {
 
   RunSettings run;
   WatchdogSettings watchdog;
+  SafeStateSettings safe_state;
 
   plant::AircraftData aircraft = plant::stevens_medium_transport();
   plant::AeroScale aero_scale;  // applied to the plant only: the controller keeps the nominal model
