@@ -10,3 +10,4 @@ if(TARGET hil-plant-cyclone)  # Cyclone DDS interop (HIL_WITH_CYCLONE): docs/cyc
 endif()
 # Separate hosts (network namespaces): docs/running-distributed.md "Separate machines".
 add_subdirectory(hosts)
+add_subdirectory(rig)  # the template rig adapter in a run (tools/rig-adapter/README.md)

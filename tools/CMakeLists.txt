@@ -4,3 +4,4 @@ add_executable(hil-latency latency/main.cpp latency/stats.cpp)
 target_include_directories(hil-latency PRIVATE latency)
 target_link_libraries(hil-latency PRIVATE hil::dds hil::process nlohmann_json::nlohmann_json
   hil::warnings)
+add_subdirectory(rig-adapter)  # hil-rig-adapter-template (tools/rig-adapter/README.md)
