@@ -3,8 +3,9 @@
 #   realtime: a 3 s Example 9 in real time, `hil-run --mode realtime --free-running plant --external
 #     plant`, the adapter started by hand on the domain hil-run prints. hil-run exits 0 with a
 #     complete run folder; the controller used the rig's latest state at (almost) every step; the
-#     rig reported MODE_FREE_RUNNING; the loop tracks (RMS <= 10 deg); the adapter exits 0 by itself
-#     after the stop; nothing is left running, nothing left in /dev/shm.
+#     rig reported MODE_FREE_RUNNING; the loop tracks (RMS <= 10 deg); the adapter applies the
+#     actuator's safe-state command and exits 0 by itself after the stop; nothing is left running,
+#     nothing left in /dev/shm.
 #   no_clock: the adapter alone on an empty domain with --config-timeout-s 1 exits 1, naming
 #     hil/run/config and the domain.
 #   lockstep: a lockstep run with --external plant: the adapter refuses it (exit 2, status ERROR
@@ -50,6 +51,9 @@ case ${1:-} in
     awk -v a="$rms" 'BEGIN{exit !(a <= 10.0)}' || fail "tracking RMS $rms deg: the loop does not track"
     grep -q "finished at period" "$WORK/adapter.out" ||
       fail "the adapter did not report its finish: $(tail -n 10 "$WORK/adapter.out")"
+    # The actuator's last sample (status bit 16, its safe command) reached the rig and was applied.
+    grep -q "the actuator's safe-state command" "$WORK/adapter.out" ||
+      fail "the adapter did not apply the actuator's safe-state command: $(tail -n 5 "$WORK/adapter.out")"
     check_no_orphans "$m"
     alive "$adapter" && fail "the adapter is still running"
     check_no_shm_leftovers

@@ -64,9 +64,10 @@ constexpr const char* kClock = "clock";
 // 256, liveliness 200 ms (NodeRuntime::data_qos, hil::common::kRealtimeDataDepth).
 constexpr std::int32_t kDataDepth = 256;
 constexpr double kMaxAngleRad = 3.14159265358979323846 / 2.0;  // 90 deg: the consumers' bound
-// ActuatorOutput.status bit 16: a safe-state command (the elevator to hold when the loop stops),
-// not the output of a step: applied, but not counted as a step's sample.
-constexpr std::uint32_t kSafeStateBit = 1u << 16;
+// ActuatorOutput.status bit 16 (the value 16, after 1, 2, 4, 8 of the actuator stages;
+// hil::actuator::kSafeState): the actuator's safe-state command, its last sample of the run, not
+// the output of a step: applied, but not counted as a step's sample.
+constexpr std::uint32_t kSafeStateBit = 16u;
 // A period whose elevator arrived more than this many periods ago holds a stale input: counted in
 // ParticipantStatus.stale_inputs, judged by the testbench (hil-run --stale plant=hard fails the
 // run). 5 as the scenario's watchdog.output_max_age_periods (its default) for hil-plant.
@@ -250,15 +251,22 @@ class PlantRig {
 
   int run() {
     if (accept_config() && wait_until_started()) run_periods();
-    // 7. The safe state, whatever ended the run (stop, abort, lost clock, signal, a fault); the
-    // actuator's own safe-state command, if it came already, is applied first.
+    // 7. The safe state, whatever ended the run (stop, abort, lost clock, signal, a fault). The
+    // actuator sends its safe-state command on its own way out, just after the stop: it is waited
+    // for (at most 300 ms, while the actuator is still there) and applied first.
     if (io_) {
+      const auto deadline = std::chrono::steady_clock::now() + 300ms;
       std::optional<double> safe_command;
-      {
+      while (!safe_command && output_reader_.matched_count() > 0 &&
+             std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(2ms);
         std::lock_guard<std::mutex> lock(elevator_mutex_);
         if (elevator_.safe) safe_command = elevator_.delta_rad;
       }
-      if (safe_command) io_->write_elevator_rad(*safe_command);
+      if (safe_command) {
+        log_->info("the actuator's safe-state command: {} rad", *safe_command);
+        io_->write_elevator_rad(*safe_command);
+      }
       io_->go_safe();
     }
     // The final state: published, then waited for (bounded) until its readers (the clock, the
