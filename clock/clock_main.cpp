@@ -479,8 +479,9 @@ class ClockMaster {
   // Who the run waits for, in words: the participants missing (not seen, or not READY for a
   // reason of their own) first, then those only waiting for their peers. With peers_mutex_ held.
   // Empty if everyone (barrier and rigs) is READY for this run.
-  std::string describe_waiting_locked(bool& error, std::string& error_text) const {
-    std::vector<std::string> missing, waiting_only, unseen;
+  // `detailed` adds what each of the waiting ones waits for (the log; the abort reason is short).
+  std::string describe_waiting_locked(bool& error, std::string& error_text, bool detailed) const {
+    std::vector<std::string> missing, waiting_only;
     auto look = [&](const std::string& name, const PeerView& peer, const char* what) {
       if (peer.state == hil::STATE_ERROR && peer.seen_ns != 0) {
         error = true;
@@ -488,10 +489,13 @@ class ClockMaster {
         return;
       }
       if (peer.seen_ns == 0) {
-        missing.push_back(name + what + " (not seen)");
-        unseen.push_back(name);
+        // The likeliest cause first (the status message that carries this is 255 characters).
+        missing.push_back(name + what + " (not seen on domain " +
+                          std::to_string(options_.node.common.domain_id) +
+                          ": is it started, with this --domain and a transport that reaches "
+                          "this one?)");
       } else if (only_waiting_for_peers(peer)) {
-        waiting_only.push_back(name + " (" + peer.message + ")");
+        waiting_only.push_back(detailed ? name + " (" + peer.message + ")" : name);
       } else if (peer.state != hil::STATE_READY || peer.run_id != run_id_) {
         missing.push_back(name + what + " (" + lifecycle_state_name(peer.state) +
                           (peer.message.empty() ? "" : ": " + peer.message) + ")");
@@ -503,11 +507,6 @@ class ClockMaster {
     if (missing.empty() && waiting_only.empty()) return "";
     std::string out = missing.empty() ? std::string("their endpoints to match") : join(missing);
     if (!waiting_only.empty()) out += "; only waiting for their peers: " + join(waiting_only);
-    if (!unseen.empty()) {
-      out += "; nothing named " + join(unseen) + " was seen on domain " +
-             std::to_string(options_.node.common.domain_id) +
-             " (is it started, with this --domain and a transport that reaches this one?)";
-    }
     return out;
   }
 
@@ -521,7 +520,7 @@ class ClockMaster {
         abort_reason_ = "interrupted while waiting for the participants";
         return false;
       }
-      std::string waiting;
+      std::string waiting, detailed;
       {
         std::lock_guard<std::mutex> lock(peers_mutex_);
         if (!duplicate_.empty()) {
@@ -530,7 +529,8 @@ class ClockMaster {
         }
         bool error = false;
         std::string error_text;
-        waiting = describe_waiting_locked(error, error_text);
+        waiting = describe_waiting_locked(error, error_text, false);
+        detailed = describe_waiting_locked(error, error_text, true);
         if (error) {
           abort_reason_ = error_text;
           return false;
@@ -542,13 +542,14 @@ class ClockMaster {
       if (waiting.empty() && matched) return true;
       const auto now = Clock::now();
       if (now >= deadline) {
+        if (!waiting.empty()) log_->info("waiting for {}", detailed);
         abort_reason_ = "required participants did not become ready within " +
                         fmt::format("{:g}", options_.wait_timeout_s) +
                         " s: " + (waiting.empty() ? matching_summary() : "waiting for " + waiting);
         return false;
       }
       if (now >= next_notice) {
-        log_->info("waiting for {}", waiting.empty() ? matching_summary() : waiting);
+        log_->info("waiting for {}", waiting.empty() ? matching_summary() : detailed);
         next_notice = now + std::chrono::seconds(1);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -5,6 +5,7 @@
 // command, whose age is measured. Free-running itself: its own loop at dt on its own wall clock,
 // from the latest command, stamping its own samples.
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 
 #include "hil/ActuatorCommand.h"
@@ -92,8 +93,9 @@ class ActuatorNode {
     const bool delivered = output_writer_.wait_for_acknowledgments(std::chrono::milliseconds(300));
     rt_.log().info("safe state: delta {:.6g} deg ({}) sent as step {}{}",
                    output.delta_rad() * 180.0 / 3.14159265358979323846,
-                   safe_state_.hold_last ? "last delta held" : "neutral",
-                   output.stamp().step(), delivered ? "" : " (not acknowledged within 300 ms)");
+                   safe_state_.hold_last ? "last delta held" : "neutral", output.stamp().step(),
+                   delivered ? "" : " (not acknowledged within 300 ms)");
+    rt_.log().flush();  // the teardown that follows can crash inside Fast DDS after a peer died
   }
 
  private:

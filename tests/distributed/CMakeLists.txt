@@ -55,3 +55,8 @@ hil_distributed_test(realtime.stall_hard 120 realtime.sh stall hard)
 foreach(rig plant actuator controller)
   hil_distributed_test(realtime.rig_${rig} 120 realtime.sh rig ${rig})
 endforeach()
+# Rig mode a lab can trust (tests/distributed/rig.sh): each defect found with a hand-started rig.
+foreach(rig_case ready_late rig_dies rig_freezes stale_soft stale_hard two_plants second_writer
+                 late_external wrong_domain safe_neutral)
+  hil_distributed_test(rig.${rig_case} 120 rig.sh ${rig_case})
+endforeach()

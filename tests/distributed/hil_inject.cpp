@@ -6,6 +6,9 @@
 //   hil-inject --domain D --at 200:nan --at 400:run --at 600:step [--timeout-s 30]
 // On tick k = STEP it publishes a PlantState for step k + 1 (the step the controller computes next)
 // with gamma = NaN (nan), with run id + 1 (run), or for step k + 5 (step).
+//   hil-inject --domain D --now STEP
+// Publishes one valid PlantState of this run for STEP (finite, in range: a second plant) as soon as
+// its writer is matched, e.g. into a paused run whose controller waits for STEP.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -35,7 +38,10 @@ int main(int argc, char** argv) {
   double timeout_s = 30;
   add_common_options(app, options, kDdsOptions | kLogOptions);
   hdds::add_transport_extra_options(app, extras);
-  app.add_option("--at", at, "STEP:KIND with KIND nan | run | step (repeatable)")->required();
+  std::vector<std::uint64_t> now_steps;
+  auto* at_option = app.add_option("--at", at, "STEP:KIND with KIND nan | run | step (repeatable)");
+  app.add_option("--now", now_steps, "publish a valid sample for STEP at once (repeatable)")
+      ->excludes(at_option);
   app.add_option("--timeout-s", timeout_s, "give up after this long")->capture_default_str();
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   auto log = make_logger("inject", options.log_level, options.log_file);
@@ -71,7 +77,34 @@ int main(int argc, char** argv) {
     config_reader.wait_for_data(std::chrono::milliseconds(50));
     while (config_reader.take_next(config)) have_config = true;
   }
-  log->info("run {}: injecting {} sample(s)", config.run_id(), plan.size());
+  log->info("run {}: injecting {} sample(s)", config.run_id(), plan.size() + now_steps.size());
+  if (!now_steps.empty()) {
+    while (writer.matched_count() == 0) {
+      if (Shutdown::requested() || std::chrono::steady_clock::now() > deadline) {
+        log->error("no reader of {} matched", topics::kPlantState);
+        return kExitFailure;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    for (const std::uint64_t step : now_steps) {
+      hil::PlantState s;
+      s.stamp().run_id(config.run_id());
+      s.stamp().step(step);
+      s.stamp().t_ns(static_cast<std::int64_t>(step) * config.dt_ns());
+      s.gamma_rad(0.01);
+      s.theta_rad(0.02);
+      s.q_radps(0.0);
+      s.alpha_rad(0.01);
+      writer.write(s);
+      log->info("published a valid sample for step {}", step);
+    }
+    writer.wait_for_acknowledgments(std::chrono::milliseconds(1000));
+    return kExitOk;
+  }
+  if (plan.empty()) {
+    log->error("nothing to inject: give --at or --now");
+    return kExitUsage;
+  }
 
   std::mutex mutex;
   std::size_t done = 0;
