@@ -35,9 +35,14 @@ struct TransportOptions {
   std::vector<std::string> peers;
   std::string discovery_server;  // discovery-server: "a.b.c.d:port" of server id 0
   bool shared_memory = true;     // loopback: false = UDPv4 on 127.0.0.1 only
-  // loopback with shared memory: let Fast DDS use data-sharing (AUTO) for bounded types. False:
-  // the SHM transport carries them (for comparison in hil-latency --no-data-sharing).
-  bool data_sharing = true;
+  // loopback with shared memory: let Fast DDS use data-sharing (AUTO) for bounded types. Off for
+  // every participant of a run (the SHM transport carries the samples; the latency is the same
+  // within this machine's noise, docs/latency.md): when a peer is SIGKILLed holding its pool's
+  // interprocess mutex (a rig that dies), Fast DDS 2.9.1 throws from its own threads (a writer's
+  // periodic heartbeat, the data-sharing listener), uncaught, and the process aborts (seen in
+  // distributed.rig.rig_dies: the actuator died of SIGABRT when the free-running plant was
+  // killed). hil-latency turns it on to measure it.
+  bool data_sharing = false;
   // Participant liveliness (how fast a vanished participant is removed).
   std::int32_t lease_ms = 3000;
   std::int32_t announcement_ms = 500;
@@ -47,9 +52,8 @@ struct TransportOptions {
 struct TransportExtras {
   std::vector<std::string> peers;  // --peer (repeatable), lan profile
   bool no_shm = false;             // --no-shm, loopback profile
-  // Not a flag: a process that must outlive any peer (hil-run's recorder) sets it. Fast DDS 2.9.1
-  // throws from its data-sharing listener thread (uncaught: the process aborts) when a writer was
-  // killed holding its pool's interprocess mutex.
+  // Not a flag: data-sharing off (now the default of every participant, TransportOptions); kept
+  // for the processes that must outlive any peer to say so explicitly (hil-run's recorder).
   bool no_data_sharing = false;
 };
 
