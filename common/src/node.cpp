@@ -479,6 +479,9 @@ void NodeRuntime::latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns
   input_age_.add(age);
   if (input_max_age_ns_ > 0 && age > input_max_age_ns_) {
     const std::uint64_t stale = stale_inputs_.fetch_add(1) + 1;
+    // The first one goes out at once, not with the next heartbeat: a hard stale policy (the
+    // clock's) then aborts within a step or two.
+    if (stale == 1) status_->publish();
     if (stale <= 3 || (stale & (stale - 1)) == 0) {  // the first few, then at powers of two
       log_->warn("stale input: {} from {} was {} us old at use (limit {} us); {} stale step(s)",
                  watched_topic_ != nullptr ? watched_topic_ : "input", watched_writer_, age / 1000,

@@ -30,18 +30,21 @@ namespace hdds = hil::common::dds;
 // The faults of hil-plant as a mock rig (free-running only): what a real rig does to a loop, so
 // every watchdog has a test without hardware. Times are the rig's own (n dt).
 struct MockRig {
-  std::int64_t latency_ns = 0;   // each state leaves this long after its period began ...
-  std::int64_t jitter_ns = 0;    // ... plus a uniform 0..jitter
-  std::uint64_t drop_every = 0;  // every Nth period publishes nothing (0: none)
-  std::int64_t freeze_at_ns =
-      -1;                       // from this rig time on, nothing is published (heartbeat goes on)
-  std::int64_t die_at_ns = -1;  // at this rig time the process kills itself (SIGKILL)
+  std::int64_t latency_ns = 0;     // each state leaves this long after its period began ...
+  std::int64_t jitter_ns = 0;      // ... plus a uniform 0..jitter
+  std::uint64_t drop_every = 0;    // every Nth period publishes nothing (0: none)
+  std::int64_t freeze_at_ns = -1;  // from this rig time on nothing is published (heartbeat alive)
+  std::int64_t stall_at_ns = -1;   // from this rig time nothing is published for stall_ns
+  std::int64_t stall_ns = 0;       // (a hiccup: then the rig goes on)
+  std::int64_t die_at_ns = -1;     // at this rig time the process kills itself (SIGKILL)
 };
 struct MockRigOptions {
-  double latency_us = 0, jitter_us = 0, freeze_at_s = -1, die_at_s = -1;
+  double latency_us = 0, jitter_us = 0, freeze_at_s = -1, die_at_s = -1, stall_at_s = -1,
+         stall_ms = 0;
   std::uint64_t drop_every = 0;
   bool any() const {
-    return latency_us > 0 || jitter_us > 0 || freeze_at_s >= 0 || die_at_s >= 0 || drop_every > 0;
+    return latency_us > 0 || jitter_us > 0 || freeze_at_s >= 0 || die_at_s >= 0 || drop_every > 0 ||
+           stall_at_s >= 0;
   }
   MockRig rig() const {
     MockRig m;
@@ -50,6 +53,8 @@ struct MockRigOptions {
     m.drop_every = drop_every;
     m.freeze_at_ns = freeze_at_s < 0 ? -1 : static_cast<std::int64_t>(freeze_at_s * 1e9);
     m.die_at_ns = die_at_s < 0 ? -1 : static_cast<std::int64_t>(die_at_s * 1e9);
+    m.stall_at_ns = stall_at_s < 0 ? -1 : static_cast<std::int64_t>(stall_at_s * 1e9);
+    m.stall_ns = static_cast<std::int64_t>(stall_ms * 1e6);
     return m;
   }
 };
@@ -188,7 +193,8 @@ class PlantNode {
           std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
         return;
       }
-      rt_.log().info("actuator safe state: delta {:.6g} deg", output.delta_rad() * 180.0 / 3.14159265358979323846);
+      rt_.log().info("actuator safe state: delta {:.6g} deg",
+                     output.delta_rad() * 180.0 / 3.14159265358979323846);
       if (rig_) latest_delta_ = output.delta_rad();
       return;
     }
@@ -262,6 +268,13 @@ class PlantNode {
       mock_frozen_ = true;  // alive (heartbeat goes on) but publishing nothing: a frozen rig
       return;
     }
+    if (const std::int64_t t = static_cast<std::int64_t>(n) * dt_ns_;
+        mock_.stall_at_ns >= 0 && t >= mock_.stall_at_ns &&
+        t < mock_.stall_at_ns + mock_.stall_ns) {
+      if (!mock_stalled_) rt_.log().warn("mock rig: stalled from period {} (--mock-stall-at-s)", n);
+      mock_stalled_ = true;
+      return;  // a hiccup: nothing published for stall_ms, then the rig goes on
+    }
     if (mock_.drop_every > 0 && n % mock_.drop_every == mock_.drop_every - 1) return;  // dropped
     if (mock_.latency_ns > 0 || mock_.jitter_ns > 0) {
       // The rig's own latency: the sample leaves latency + U(0, jitter) after the period began.
@@ -305,6 +318,7 @@ class PlantNode {
   // The mock rig's faults (free-running only; set before the rig thread starts).
   MockRig mock_;
   bool mock_frozen_ = false;
+  bool mock_stalled_ = false;
   std::mt19937_64 mock_random_{1};
 };
 
@@ -343,6 +357,12 @@ int main(int argc, char** argv) {
             ->add_option("--mock-freeze-at-s", mock.freeze_at_s,
                          "from this rig time on publish nothing, heartbeat alive (a frozen rig)")
             ->check(CLI::Range(0.0, 1e5));
+        group
+            ->add_option("--mock-stall-at-s", mock.stall_at_s,
+                         "from this rig time on publish nothing for --mock-stall-ms (a hiccup)")
+            ->check(CLI::Range(0.0, 1e5));
+        group->add_option("--mock-stall-ms", mock.stall_ms, "the length of that stall")
+            ->check(CLI::Range(0.0, 1e7));
         group
             ->add_option("--mock-die-at-s", mock.die_at_s,
                          "at this rig time the process kills itself with SIGKILL (a dead rig)")

@@ -8,10 +8,10 @@
 #                  within a bounded time naming the plant; the actuator sends its safe state.
 #   rig_freezes    the plant stops publishing at 1.5 s, heartbeat alive (--mock-freeze-at-s): the
 #                  controller's silence watchdog fails the run naming the plant.
-#   stale_soft     every other rig period dropped with a 1-period limit: the run completes, the
-#                  stale steps are counted and the summary warns.
-#   stale_hard     the same limit, a frozen rig, --stale controller=hard, no silence limit: the
-#                  first stale step aborts the run naming the controller and the policy.
+#   stale_soft     a 300 ms hiccup of the rig against a 100 ms limit: the run completes, the stale
+#                  steps are counted and the summary warns.
+#   stale_hard     the same hiccup, --stale controller=hard, no silence limit: the first stale step
+#                  aborts the run naming the controller and the policy, after the hiccup began.
 #   two_plants     two hand-started plants: refused before tick 0, naming both pids.
 #   second_writer  a valid PlantState of the run from a second writer (hil-inject --now) into a
 #                  paused lockstep run: the controller fails the run naming both writers.
@@ -82,31 +82,42 @@ case $case_name in
     pass "rig frozen at 1.5 s: $(grep -Eo 'no new hil/plant/state sample from the plant for [0-9]+ ms' "$out" | head -1)"
     ;;
   stale_soft)
-    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 1"
+    # A 300 ms hiccup of the rig (nothing published, heartbeat alive) against a 100-period (100 ms)
+    # limit: about 200 stale steps, which natural jitter cannot make (it would need ages of 100 ms),
+    # and shorter than the 0.5 s silence that fails the run.
+    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 100"
     start launcher "$HIL_BIN/hil-run" "$WORK/rt2.toml" --out "$WORK/run" --no-figures --domain "$domain" \
       --mode realtime --free-running plant --external plant
     launcher=$LAST_PID
-    start plant "$HIL_BIN/hil-plant" --domain "$domain" --scenario "$WORK/rt2.toml" --mock-drop-every 2
+    start plant "$HIL_BIN/hil-plant" --domain "$domain" --scenario "$WORK/rt2.toml" \
+      --mock-stall-at-s 1 --mock-stall-ms 300
     wait_exit "$launcher" 60
     [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$out")"
-    # Every other state dropped: a sample is up to 2 periods old when used, past the 1-period limit.
-    jq -e '.realtime.stale_inputs.controller.stale > 0 and
-           .realtime.stale_inputs.controller.max_age_ns == 1000000' "$m" >/dev/null ||
-      fail "stale inputs: $(jq -c .realtime.stale_inputs "$m")"
+    grep -q "mock rig: stalled from period" "$WORK/plant.out" || fail "the plant did not stall"
+    stale=$(jqr "$m" .realtime.stale_inputs.controller.stale)
+    jq -e '.realtime.stale_inputs.controller.stale >= 100 and
+           .realtime.stale_inputs.controller.max_age_ns == 100000000' "$m" >/dev/null ||
+      fail "stale inputs after a 300 ms stall with a 100 ms limit: $(jq -c .realtime.stale_inputs "$m")"
     grep -q "^WARNING: controller used a stale input at" "$out" || fail "no warning in the summary: $(tail -n 12 "$out")"
     grep -q "stale at controller" "$out" || fail "the summary's loop health has no stale line"
     jq -e '[.warnings[] | select(test("controller used a stale input"))] | length == 1' "$m" >/dev/null ||
       fail "metrics.json warnings: $(jq -c .warnings "$m")"
-    pass "completed with $(jqr "$m" .realtime.stale_inputs.controller.stale) stale steps, warned: $(grep '^WARNING: controller' "$out")"
+    pass "300 ms stall: completed with $stale stale steps (limit 100 ms), warned: $(grep '^WARNING: controller' "$out")"
     ;;
   stale_hard)
-    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 1" "rig_silence_s = 3600"
+    # The same hiccup with --stale controller=hard: the first step on a sample older than 100 ms
+    # aborts the run, after the stall began (rig time 1 s), never before (natural ages are ~1 ms).
+    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 100" "rig_silence_s = 3600"
     start launcher "$HIL_BIN/hil-run" "$WORK/rt2.toml" --out "$WORK/run" --no-figures --domain "$domain" \
       --mode realtime --free-running plant --external plant --stale controller=hard
     launcher=$LAST_PID
-    start plant "$HIL_BIN/hil-plant" --domain "$domain" --scenario "$WORK/rt2.toml" --mock-freeze-at-s 1
-    expect_failure_naming "controller used a stale input at [0-9]+ step\(s\) \(older than 1000 us; stale policy hard\)"
-    pass "$(grep -Eo 'controller used a stale input at [0-9]+ step\(s\)[^;]*' "$out" | head -1)"
+    start plant "$HIL_BIN/hil-plant" --domain "$domain" --scenario "$WORK/rt2.toml" \
+      --mock-stall-at-s 1 --mock-stall-ms 300
+    expect_failure_naming "controller used a stale input at [0-9]+ step\(s\) \(older than 100000 us; stale policy hard\)"
+    grep -q "mock rig: stalled from period" "$WORK/plant.out" || fail "the plant did not stall"
+    rows=$(rows "$WORK/run/timeseries.csv")
+    [ "$rows" -ge 1000 ] || fail "aborted at $rows rows: before the stall began (rig time 1 s)"
+    pass "$(grep -Eo 'controller used a stale input at [0-9]+ step\(s\)[^;]*' "$out" | head -1), after $rows rows"
     ;;
   two_plants)
     start launcher "$HIL_BIN/hil-run" "$WORK/rt.toml" --out "$WORK/run" --no-figures --domain "$domain" \
