@@ -11,3 +11,4 @@ endif()
 # Separate hosts (network namespaces): docs/running-distributed.md "Separate machines".
 add_subdirectory(hosts)
 add_subdirectory(rig)  # the template rig adapter in a run (tools/rig-adapter/README.md)
+add_subdirectory(oracle)  # the independent Python model against hil-sim (tests/oracle/README.md)
