@@ -541,6 +541,12 @@ const Scenario& NodeRuntime::accept_run_config() {
   while (!have) {
     if (Shutdown::requested())
       throw std::runtime_error("interrupted while waiting for the run configuration");
+    if (ended_.load()) {
+      // fail() while waiting (hil-run's recorder when every process of the run has exited: a
+      // clock that aborted before this reader matched its configuration writer).
+      std::lock_guard<std::mutex> lock(end_mutex_);
+      throw std::runtime_error("no run configuration: " + end_reason_);
+    }
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) {
       throw std::runtime_error("no run configuration on " + std::string(topics::kRunConfig) +
