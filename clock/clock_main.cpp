@@ -104,6 +104,8 @@ class ClockMaster {
     peers_.resize(options.required.size());
     last_acked_.assign(options.required.size(), -1);
     overruns_.assign(options.required.size(), 0);
+    overrun_streak_.assign(options.required.size(), 0);
+    streak_start_.assign(options.required.size(), 0);
     chain_ = causal_chain();
 
     config_writer_ = p.make_writer<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
@@ -326,6 +328,16 @@ class ClockMaster {
     return chain;
   }
 
+  // A run of consecutive overruns of participant `i` ends at tick `step`: a long one (a stall, not
+  // a scheduling hiccup) is logged with the ticks it covered.
+  void end_streak_locked(std::size_t i, std::uint64_t step) {
+    if (overrun_streak_[i] >= 10) {
+      log_->warn("overrun streak: {} held the chain for {} consecutive ticks ({}..{})",
+                 options_.required[i], overrun_streak_[i], streak_start_[i], step - 1);
+    }
+    overrun_streak_[i] = 0;
+  }
+
   // Who holds the earliest unfinished part of the steps: the participant charged with an overrun.
   std::size_t blocking_participant_locked() const {
     std::size_t best = chain_.front();
@@ -340,7 +352,10 @@ class ClockMaster {
   bool check_overrun_locked(std::uint64_t step) {
     // Step 0 is not judged: its chain opens every writer's first delivery (Fast DDS opens a
     // shared-memory port on the first send), which can take milliseconds once per run.
-    if (step <= 1 || completed_ >= static_cast<std::int64_t>(step) - 1) return true;
+    if (step <= 1 || completed_ >= static_cast<std::int64_t>(step) - 1) {
+      for (std::size_t i = 0; i < overrun_streak_.size(); ++i) end_streak_locked(i, step);
+      return true;
+    }
     const std::size_t who = blocking_participant_locked();
     const std::string& name = options_.required[who];
     {
@@ -348,10 +363,22 @@ class ClockMaster {
       ++overruns_[who];
       ++total_overruns_;
     }
-    if (options_.realtime.hard(name)) {
-      abort_reason_ = name + " overran step " + std::to_string(step - 1) +
-                      " (overrun policy hard): not finished when tick " + std::to_string(step) +
-                      " was due (" + std::to_string(dt_ns_ / 1000) + " us per step)";
+    // Consecutive ticks at which `who` held the chain (hard:N counts them).
+    for (std::size_t i = 0; i < overrun_streak_.size(); ++i) {
+      if (i != who) {
+        end_streak_locked(i, step);
+      } else if (overrun_streak_[i]++ == 0) {
+        streak_start_[i] = step;
+      }
+    }
+    if (const long after = options_.realtime.hard_after(name);
+        after > 0 && overrun_streak_[who] >= static_cast<std::uint64_t>(after)) {
+      abort_reason_ = name + " overran step " + std::to_string(step - 1) + " (overrun policy hard" +
+                      (after > 1 ? ":" + std::to_string(after) + ", " + std::to_string(after) +
+                                       " consecutive overruns"
+                                 : std::string()) +
+                      "): not finished when tick " + std::to_string(step) + " was due (" +
+                      std::to_string(dt_ns_ / 1000) + " us per step)";
       return false;
     }
     if (total_overruns_ <= 10 || (total_overruns_ & (total_overruns_ - 1)) == 0) {
@@ -436,8 +463,10 @@ class ClockMaster {
   std::string describe_policies() const {
     std::string out;
     for (const auto& name : options_.required) {
-      out +=
-          (out.empty() ? "" : ", ") + name + "=" + (options_.realtime.hard(name) ? "hard" : "soft");
+      out += (out.empty() ? "" : ", ") + name + "=" +
+             (options_.realtime.hard_after(name) > 1
+                  ? "hard:" + std::to_string(options_.realtime.hard_after(name))
+                  : std::string(options_.realtime.hard(name) ? "hard" : "soft"));
     }
     return out;
   }
@@ -765,6 +794,8 @@ class ClockMaster {
   std::atomic<bool> stop_ticker_{false};
   std::mutex timing_mutex_;  // never held while calling into the status publisher
   std::vector<std::uint64_t> overruns_;
+  std::vector<std::uint64_t> overrun_streak_;  // consecutive overruns (step_mutex_)
+  std::vector<std::uint64_t> streak_start_;    // the tick each streak began
   std::uint64_t total_overruns_ = 0;
   SharedDurationHistogram tick_jitter_;
 

@@ -32,16 +32,17 @@ unshare -n -- bash -c '
   if ip -o link show | grep -v " lo:" | grep -q "state UP"; then
     echo "test.sh: an interface other than lo is up inside the namespace" >&2; exit 1
   fi
-  # A failed test is run once more (until-pass:2): a rare crash of hil-run during a kill test was seen
-  # once and is not diagnosed yet (issue note). A test that fails twice fails the run.
-  ctest --preset release -j 2 --repeat until-pass:2 "$@"
+  # No retry: a test that fails by chance is a bug to find, not to hide.
+  ctest --preset release -j 2 "$@"
 ' ctest-in-namespace "$@" || status=$?
 
-# Every test process has exited now: a Fast DDS file that appeared during the tests is a leftover
-# (the tests clean up after themselves; this is the safety net). Name it and remove it.
+# Every test process has exited now: a Fast DDS file that appeared during the tests is a leak some
+# test did not clean up (each test removes what its killed processes leave). It fails the run,
+# named, and is removed so the next run starts clean.
 left=$(comm -13 <(printf '%s\n' "$shm_before") <(shm_files) | grep . || true)
 if [ -n "$left" ]; then
-  echo "test.sh: removing Fast DDS files the tests left in /dev/shm: $(echo $left)" >&2
+  echo "test.sh: FAIL: the tests left Fast DDS files in /dev/shm (removed now): $(echo $left)" >&2
   for f in $left; do rm -f "/dev/shm/$f"; done
+  [ "$status" -ne 0 ] || status=1
 fi
 exit "$status"

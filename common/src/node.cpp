@@ -108,19 +108,37 @@ bool RealtimeOptions::is_free_running(const std::string& participant) const {
 }
 
 namespace {
-bool policy_hard(const std::vector<std::string>& policies, const std::string& participant) {
-  bool hard = false;
+// 0 for soft, N for hard:N (hard = hard:1); -1 if `value` is neither.
+long policy_count(const std::string& value) {
+  if (value == "soft") return 0;
+  if (value == "hard") return 1;
+  if (value.rfind("hard:", 0) != 0 || value.size() == 5) return -1;
+  const std::string digits = value.substr(5);
+  if (digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+  const long n = std::stol(digits);
+  return n >= 1 ? n : -1;
+}
+
+long policy_hard_after(const std::vector<std::string>& policies, const std::string& participant) {
+  long hard = 0;
   for (const auto& text : policies) {  // the last one given for a participant counts
-    if (text.rfind(participant + "=", 0) == 0) hard = text.substr(participant.size() + 1) == "hard";
+    if (text.rfind(participant + "=", 0) == 0) {
+      hard = std::max(0L, policy_count(text.substr(participant.size() + 1)));
+    }
   }
   return hard;
+}
+
+bool policy_hard(const std::vector<std::string>& policies, const std::string& participant) {
+  return policy_hard_after(policies, participant) > 0;
 }
 
 std::string check_policy(const std::string& text) {
   const auto eq = text.find('=');
   const std::string name = text.substr(0, eq);
-  if (eq == std::string::npos || (text.substr(eq + 1) != "soft" && text.substr(eq + 1) != "hard")) {
-    return "expected NAME=soft or NAME=hard, got '" + text + "'";
+  if (eq == std::string::npos || policy_count(text.substr(eq + 1)) < 0) {
+    return "expected NAME=soft, NAME=hard or NAME=hard:N (N consecutive, 1 to 999999), got '" +
+           text + "'";
   }
   if (name != names::kPlant && name != names::kActuator && name != names::kController &&
       name != names::kRecorder) {
@@ -129,6 +147,10 @@ std::string check_policy(const std::string& text) {
   return "";
 }
 }  // namespace
+
+long RealtimeOptions::hard_after(const std::string& participant) const {
+  return policy_hard_after(overrun_policies, participant);
+}
 
 bool RealtimeOptions::hard(const std::string& participant) const {
   return policy_hard(overrun_policies, participant);
@@ -145,8 +167,9 @@ void add_realtime_options(CLI::App& app, RealtimeOptions& options) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--overrun", options.overrun_policies,
-                 "real-time mode: NAME=soft (counted, the run goes on; the default) or NAME=hard "
-                 "(the run aborts naming it), repeatable")
+                 "real-time mode: NAME=soft (counted, the run goes on; the default), NAME=hard "
+                 "(the first overrun aborts the run naming it) or NAME=hard:N (N consecutive "
+                 "overruns of NAME abort it: a stall, not a scheduling hiccup), repeatable")
       ->check(check_policy);
   app.add_option("--stale", options.stale_policies,
                  "real-time mode: NAME=soft (a consumer's steps on a stale rig sample are counted "

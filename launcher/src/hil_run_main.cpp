@@ -93,7 +93,10 @@ nlohmann::json realtime_metrics(const std::map<std::string, launcher::PeerStatus
     policy[name] = "soft";
   }
   for (auto& [name, value] : policy.items()) {
-    if (opt.realtime.hard(name)) value = "hard";
+    if (opt.realtime.hard(name)) {
+      const long after = opt.realtime.hard_after(name);
+      value = after > 1 ? "hard:" + std::to_string(after) : std::string("hard");
+    }
   }
   out["overrun_policy"] = policy;
   out["free_running"] = opt.realtime.free_running;

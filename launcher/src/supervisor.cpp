@@ -276,7 +276,9 @@ int pick_free_domain(std::uint64_t seed, const std::string& shm_dir) {
   }
   for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(common::dds::kRunDomainCount); ++i) {
     const int domain = common::dds::domain_id_for_seed(seed + i);
-    if (busy.count(domain) == 0) return domain;
+    // Unused by any shared-memory port, and leased to this process (a domain another process
+    // chose but has not created its ports on yet is still taken).
+    if (busy.count(domain) == 0 && common::dds::try_lease_domain(domain)) return domain;
   }
   return common::dds::domain_id_for_seed(seed);
 }

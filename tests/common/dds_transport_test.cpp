@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -40,17 +42,28 @@ std::string error_of(F make) {
 
 // Local addresses of every UDP socket of this network namespace, from /proc/net/udp (hex, as the
 // kernel prints them: 0100007F is 127.0.0.1). Inside `unshare -n` these are only ours.
+// The local addresses of this process's own UDP sockets: /proc/net/udp lists every socket of the
+// network namespace (a test running beside this one would be blamed), so only the lines whose
+// inode is one of this process's descriptors count.
 std::vector<std::string> udp_local_addresses() {
+  std::set<std::string> inodes;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc/self/fd")) {
+    std::error_code ec;
+    const std::string target = std::filesystem::read_symlink(entry.path(), ec).string();
+    if (!ec && target.rfind("socket:[", 0) == 0) {
+      inodes.insert(target.substr(8, target.size() - 9));
+    }
+  }
   std::ifstream table("/proc/net/udp");
   std::vector<std::string> addresses;
   std::string line;
   std::getline(table, line);  // header
   while (std::getline(table, line)) {
     std::istringstream fields(line);
-    std::string slot;
-    std::string local;
-    fields >> slot >> local;
-    addresses.push_back(local.substr(0, local.find(':')));
+    std::string slot, local, remote, state, queues, timer, retransmits, uid, timeout, inode;
+    fields >> slot >> local >> remote >> state >> queues >> timer >> retransmits >> uid >>
+        timeout >> inode;
+    if (inodes.count(inode) != 0u) addresses.push_back(local.substr(0, local.find(':')));
   }
   return addresses;
 }

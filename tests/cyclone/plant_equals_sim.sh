@@ -16,7 +16,8 @@ run_sim "$scenario" "$WORK/sim"
 steps=$(rows "$WORK/sim/timeseries.csv")
 [ "$steps" -gt 0 ] || fail "hil-sim wrote no rows"
 
-domain=$("$HIL_TEST_BIN/hil-shm-check" free-domain $$)
+lease_domain $$
+domain=$DOMAIN
 run="$WORK/run"
 log "domain $domain, $steps steps"
 

@@ -5,7 +5,8 @@
 # clock: hil-run fails naming the key too.
 source "$HIL_SOURCE_DIR/tests/distributed/lib.sh"
 derived_scenario "$WORK/theta.toml" "$SCENARIOS/example9-deadzone.toml" "[initial]" "theta_deg = 1.0"
-domain=$("$HIL_TEST_BIN/hil-shm-check" free-domain $$)
+lease_domain $$
+domain=$DOMAIN
 start launcher "$HIL_BIN/hil-run" "$SCENARIOS/example9-deadzone.toml" --out "$WORK/run" \
   --external plant --domain "$domain" --wait-timeout-s 20 --no-figures
 launcher=$LAST_PID

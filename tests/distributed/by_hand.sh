@@ -8,7 +8,8 @@ short_scenario "$WORK/short.toml" 3
 run_sim "$WORK/short.toml" "$WORK/sim"
 
 # 1. By hand.
-domain=$("$HIL_TEST_BIN/hil-shm-check" free-domain $$)
+lease_domain $$
+domain=$DOMAIN
 mkdir -p "$WORK/hand"
 common=(--domain "$domain" --log-level info)
 start plant "$HIL_BIN/hil-plant" "${common[@]}" --log-file "$WORK/hand/plant.log"

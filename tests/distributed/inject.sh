@@ -6,7 +6,8 @@
 source "$(dirname "$0")/lib.sh"
 short_scenario "$WORK/short.toml" 2
 run_sim "$WORK/short.toml" "$WORK/sim"
-domain=$("$HIL_TEST_BIN/hil-shm-check" free-domain $$)
+lease_domain $$
+domain=$DOMAIN
 start launcher "$HIL_BIN/hil-run" "$WORK/short.toml" --out "$WORK/run" --domain "$domain" --rtf 0.5 \
   --no-figures --quiet
 launcher=$LAST_PID

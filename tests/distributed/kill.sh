@@ -34,10 +34,9 @@ jq -e --arg v "$victim" '.complete == false and (.end_reason | contains($v + " k
    .processes[$v].exit == "killed by SIGKILL" and
    ([.processes | to_entries[] | select(.key != $v) | .value.exit_status] | all(. != 0))' "$m" >/dev/null ||
   fail "metrics.json: $(jq -c '{end_reason, complete, exits: (.processes | map_values(.exit))}' "$m")"
-if [ "$victim" != clock ]; then
-  grep -q "$victim" <(jqr "$m" .end_reason | sed "s/^failed: $victim killed by SIGKILL//") ||
-    log "note: the clock's message does not name $victim: $(jqr "$m" .end_reason)"
-fi
+# hil-run names the victim (above) before the clock can: it sees the exit at once, and stops the
+# others 0.3 s later, before the clock's 500 ms heartbeat limit; so the clock's own message is not
+# checked (it may be "interrupted by signal 15").
 check_no_orphans "$m"
 check_no_shm_leftovers
 check_partial_series "$WORK/run" "$WORK/sim"

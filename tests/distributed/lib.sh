@@ -25,6 +25,24 @@ STARTED=()   # pids (= process group ids, started with setsid) of what this test
 TEST_OK=0
 
 now_ns() { date +%s%N; }
+
+# lease_domain SEED: sets DOMAIN to a run domain no other process holds, leased by this shell until
+# it exits: an exclusive flock on /tmp/hil-dds-domain-N.lock, the lease the C++ side takes too
+# (hil::common::dds::try_lease_domain), among the domains no shared-memory port uses.
+lease_domain() {
+  local seed=$1 i d
+  for i in $(seq 0 199); do
+    d=$("$HIL_TEST_BIN/hil-shm-check" free-domain $((seed + i)))
+    exec {DOMAIN_LOCK_FD}>"/tmp/hil-dds-domain-$d.lock" || continue
+    if flock -n "$DOMAIN_LOCK_FD"; then
+      DOMAIN=$d
+      return 0
+    fi
+    exec {DOMAIN_LOCK_FD}>&-
+  done
+  echo "FAIL: no free DDS domain" >&2
+  exit 1
+}
 ms_since() { echo $(( ($(now_ns) - $1) / 1000000 )); }
 log() { echo "[$(date +%H:%M:%S.%N | cut -c1-12)] $*" >&2; }
 fail() {

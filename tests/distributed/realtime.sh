@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Real-time mode (docs/realtime.md), a 3 s Example 9 at 1 kHz on the wall clock.
-#   stall soft: the controller is stopped (SIGSTOP) for 150 ms in mid-run. Its steps are late, so the
-#     clock charges overruns to it; the run goes on, catches up, and its time series is still
-#     byte-identical to hil-sim's (soft overruns delay the chain, they never skip a step).
-#   stall hard: the same with --overrun controller=hard: the run aborts naming the controller (at the
-#     stall, or before it if the controller overran on its own: on two loaded cores it may).
+#   stall soft: the controller is stopped (SIGSTOP) for 300 ms from step 1000. Its steps are late, so
+#     the clock charges a streak of consecutive overruns to it (logged); the run goes on, catches up,
+#     and its time series is still byte-identical to hil-sim's (soft overruns never skip a step).
+#   stall hard: the same with --overrun controller=hard:100: the run aborts naming the controller,
+#     at or after step 1000 (100 consecutive overruns: the stall, not a scheduling hiccup).
 #   rig NAME: NAME runs free (--free-running): the run completes, its consumers record the age of
 #     the latest sample they used, the rig reports MODE_FREE_RUNNING, and the loop still tracks
 #     (RMS <= 10 deg; latest-sample coupling is not bit-identical to lockstep).
@@ -40,33 +40,41 @@ stop_controller_for() {  # stop_controller_for MS LAUNCHER: SIGSTOP the controll
 
 case $case_name in
   stall)
+    # The injected stall, and nothing else, must cause what is checked: a 300 ms SIGSTOP of the
+    # controller from step 1000 is about 300 consecutive ticks the controller holds the chain. A
+    # scheduling hiccup of the loaded machine makes a few consecutive overruns, not 100: the soft
+    # case checks the clock's log of a streak of >= 100 charged to the controller that began at or
+    # after step 1000; the hard case uses hard:100 and checks it aborted at or after step 1000.
     policy=$arg
+    overrun=$([ "$policy" = soft ] && echo soft || echo hard:100)
     start launcher "$HIL_BIN/hil-run" "$WORK/rt.toml" --out "$WORK/run" --no-figures --quiet \
-      --mode realtime --overrun "controller=$policy"
+      --mode realtime --overrun "controller=$overrun"
     launcher=$LAST_PID
-    stop_controller_for 150 "$launcher"
+    stop_controller_for 300 "$launcher"
     wait_exit "$launcher" 60
     if [ "$policy" = soft ]; then
       [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/launcher.out")"
       check_realtime_metrics
       cmp "$WORK/run/timeseries.csv" "$WORK/sim/timeseries.csv" ||
         fail "a soft-overrun real-time run differs from hil-sim"
-      overruns=$(jqr "$m" .realtime.overruns.controller)
-      # 150 ms stalled at 1 ms per step: about 150 late ticks charged to the controller.
-      [ "$overruns" -ge 100 ] || fail "controller overruns $overruns, expected >= 100 after a 150 ms stall"
-      jq -e '.realtime.state_to_delta_ns.count > 1000 and .realtime.compute_ns.controller.count == 3000' \
-        "$m" >/dev/null || fail "timing: $(jq -c .realtime "$m")"
-      grep -q "overrun: controller had not finished step" "$WORK/run/clock.log" ||
-        fail "the clock did not log the controller's overrun"
-      pass "soft: controller stalled 150 ms, $overruns overruns charged to it, run identical to hil-sim;" \
-        "tick jitter p99 $(jqr "$m" .realtime.tick_jitter_ns.p99) ns, total overruns $(jqr "$m" .realtime.overruns.total)"
+      streak=$(grep -Eo "overrun streak: controller held the chain for [0-9]+ consecutive ticks \([0-9]+\.\.[0-9]+\)" \
+        "$WORK/run/clock.log" | awk '{gsub(/[()]/, "", $NF); split($NF, t, "\\.\\."); if ($8 >= 100 && t[1] >= 1000) print}' | head -1)
+      [ -n "$streak" ] ||
+        fail "no streak of >= 100 controller overruns from step 1000 on: $(grep 'overrun streak' "$WORK/run/clock.log" | head -5)"
+      jq -e '.realtime.overruns.controller >= 100 and .realtime.state_to_delta_ns.count > 1000 and
+             .realtime.compute_ns.controller.count == 3000' "$m" >/dev/null ||
+        fail "timing: $(jq -c .realtime "$m")"
+      pass "soft: controller stopped 300 ms at step 1000: $streak; run identical to hil-sim;" \
+        "total overruns $(jqr "$m" .realtime.overruns.total)"
     else
-      [ "$EXIT_STATUS" -eq 1 ] || fail "hil-run exit $EXIT_STATUS, expected 1"
-      grep -q "controller overran step [0-9]* (overrun policy hard)" "$WORK/launcher.out" ||
-        fail "hil-run does not name the controller's hard overrun: $(tail -n 20 "$WORK/launcher.out")"
+      [ "$EXIT_STATUS" -eq 1 ] || fail "hil-run exit $EXIT_STATUS, expected 1: $(tail -n 20 "$WORK/launcher.out")"
+      said=$(grep -Eo "controller overran step [0-9]+ \(overrun policy hard:100, 100 consecutive overruns\)" "$WORK/launcher.out" | head -1)
+      [ -n "$said" ] || fail "hil-run does not name the controller's hard:100 overrun: $(tail -n 20 "$WORK/launcher.out")"
+      step=$(grep -Eo "[0-9]+" <<<"$said" | head -1)
+      [ "$step" -ge 1000 ] || fail "aborted at step $step, before the stall at step 1000: natural jitter made 100 consecutive overruns"
       jq -e '.complete == false' "$m" >/dev/null || fail "metrics.json says complete"
       check_no_orphans "$m"
-      pass "hard: the run aborted: $(grep -o 'controller overran step [0-9]* (overrun policy hard)' "$WORK/launcher.out" | head -1)"
+      pass "hard:100: the run aborted at step $step, after the 300 ms stall from step 1000: $said"
     fi
     ;;
   rig)

@@ -23,7 +23,8 @@
 #                  actuator's neutral safe command (safe_state.hold_last = false).
 source "$(dirname "$0")/lib.sh"
 case_name=$1
-domain=$("$HIL_TEST_BIN/hil-shm-check" free-domain $$)
+lease_domain $$
+domain=$DOMAIN
 out="$WORK/launcher.out"
 m="$WORK/run/metrics.json"
 short_scenario "$WORK/rt.toml" 3

@@ -14,15 +14,21 @@ bin=${HIL_BIN:?HIL_BIN: the directory with hil-run and the nodes}
 src=$(cd "$src" && pwd)
 bin=$(cd "$bin" && pwd)
 
+# A missing prerequisite skips (exit 77) on a developer's machine; under CI (CI=true, where
+# scripts/install-deps.sh installed everything) it is a failure: a skip there would hide a test.
+skip() {
+  if [ "${CI:-}" = true ]; then echo "FAIL (CI=true, no skip): $*"; exit 1; fi
+  echo "SKIP: $*"; exit 77
+}
 if [ -z "${HIL_EMULATE_INNER:-}" ]; then
   for tool in docker-compose fastdds jq unshare ip; do
-    command -v "$tool" > /dev/null || { echo "SKIP: $tool not found"; exit 77; }
+    command -v "$tool" > /dev/null || skip "$tool not found"
   done
-  for exe in hil-run hil-clock hil-plant hil-actuator hil-controller; do
-    [ -x "$bin/$exe" ] || { echo "SKIP: $bin/$exe not built"; exit 77; }
+  for exe in hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim; do
+    [ -x "$bin/$exe" ] || skip "$bin/$exe not built"
   done
   if [ "$(id -u)" -ne 0 ] || ! unshare -n -m true 2> /dev/null; then
-    echo "SKIP: needs root and unshare -n -m (network namespaces)"; exit 77
+    skip "needs root and unshare -n -m (network namespaces)"
   fi
   exec env HIL_EMULATE_INNER=1 HIL_SOURCE_DIR="$src" HIL_BIN="$bin" \
     unshare -n -m --propagation private bash "$0" "$@"
@@ -143,12 +149,12 @@ for node in plant actuator controller; do
   grep -q "UDPv4 on $addr, discovery-server client of" "$work/logs/$node.log" ||
     { echo "FAIL: $node's log does not show the discovery-server transport on $addr"; exit 1; }
 done
-if [ -x "$bin/hil-sim" ]; then
-  (cd "$src" && "$bin/hil-sim" "$scenario" --out "$work/sim" --no-figures > /dev/null 2>&1)
-  if cmp "$work/sim/timeseries.csv" "$run_dir/timeseries.csv"; then
-    echo "emulate: timeseries.csv equals hil-sim's byte for byte"
-  else
-    echo "FAIL: timeseries.csv differs from hil-sim's"; exit 1
-  fi
+# hil-sim is a prerequisite (checked above): the byte comparison always runs.
+(cd "$src" && "$bin/hil-sim" "$scenario" --out "$work/sim" --no-figures > /dev/null 2>&1) ||
+  { echo "FAIL: hil-sim $scenario failed"; exit 1; }
+if cmp "$work/sim/timeseries.csv" "$run_dir/timeseries.csv"; then
+  echo "emulate: timeseries.csv equals hil-sim's byte for byte"
+else
+  echo "FAIL: timeseries.csv differs from hil-sim's"; exit 1
 fi
 echo "PASS: docker/compose.yaml topology ran $(basename "$run_dir") across five namespaces"

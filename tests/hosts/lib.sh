@@ -10,7 +10,12 @@ set -euo pipefail
 : "${HIL_BIN:?}" "${HIL_TEST_BIN:?}" "${HIL_SOURCE_DIR:?}"
 
 # Namespaces need root (CI runs the tests as root); anyone else: skipped (ctest SKIP_RETURN_CODE).
+# Under CI (CI=true: scripts/install-deps.sh, run as root) a skip would hide the test: a failure.
 if [ "$(id -u)" -ne 0 ]; then
+  if [ "${CI:-}" = true ]; then
+    echo "FAIL (CI=true, no skip): the separate-hosts tests need root (ip netns, veth, bridge)" >&2
+    exit 1
+  fi
   echo "SKIP: the separate-hosts tests need root (ip netns, veth, bridge)" >&2
   exit 77
 fi

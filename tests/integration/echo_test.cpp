@@ -255,6 +255,7 @@ TEST_F(integration_echo, KilledPeerIsNoticedByLivelinessWithinASecond) {
   }
   // The killed peer could not delete its participant: the janitor removes what it left.
   EXPECT_EQ(peer.exit_status(), 128 + SIGKILL);
+  janitor_.allow_leftovers();
 }
 
 TEST_F(integration_echo, PeerStoppedBySigtermDeletesItsParticipant) {
@@ -286,8 +287,7 @@ TEST_F(integration_echo, PeerStoppedBySigtermDeletesItsParticipant) {
     }
     EXPECT_GE(unmatched.load(), 1);
   }
-  // Its data-sharing segments (named after its GUID prefix) are gone.
-  for (const auto& name : ShmJanitor::fastdds_files()) {
-    EXPECT_EQ(name.find(peer_prefix), std::string::npos) << "left behind: /dev/shm/" << name;
-  }
+  // Everything it created in /dev/shm is gone: the janitor (strict in this test) fails the test
+  // for any Fast DDS file left once both participants are deleted.
+  EXPECT_FALSE(peer_prefix.empty());
 }

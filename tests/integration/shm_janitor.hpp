@@ -2,7 +2,8 @@
 // appeared during a test and that no other live process still has mapped or open: what a child
 // killed with SIGKILL leaves behind. Files of concurrent runs are in use and stay. Run it after
 // this process's own participants are deleted (its own stale mappings of the child's files are
-// ignored).
+// ignored). A test that kills nothing must leave nothing: unless allow_leftovers() was called, a
+// file it had to remove fails the test (a leak, named), instead of being cleaned silently.
 #pragma once
 
 #include <unistd.h>
@@ -11,13 +12,27 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
 
 namespace hil::testing {
 
 class ShmJanitor {
  public:
   ShmJanitor() : before_(fastdds_files()) {}
-  ~ShmJanitor() { clean(); }
+  ~ShmJanitor() {
+    std::vector<std::string> removed;
+    clean(&removed);
+    if (!allow_leftovers_ && !removed.empty()) {
+      std::string names;
+      for (const auto& name : removed) names += " " + name;
+      ADD_FAILURE() << "the test left " << removed.size()
+                    << " Fast DDS file(s) in /dev/shm (removed now):" << names;
+    }
+  }
+  // The test kills a process on purpose (SIGKILL): what it leaves is expected, and removed.
+  void allow_leftovers() { allow_leftovers_ = true; }
   ShmJanitor(const ShmJanitor&) = delete;
   ShmJanitor& operator=(const ShmJanitor&) = delete;
 
@@ -34,14 +49,17 @@ class ShmJanitor {
     return names;
   }
 
-  // Returns the number of files removed.
-  std::size_t clean() {
+  // Returns the number of files removed (their names in `names`, if given).
+  std::size_t clean(std::vector<std::string>* names = nullptr) {
     const std::set<std::string> in_use = used_by_other_processes();
     std::size_t removed = 0;
     for (const auto& name : fastdds_files()) {
       if (before_.count(name) == 0 && in_use.count(name) == 0) {
         std::error_code error;
-        removed += std::filesystem::remove("/dev/shm/" + name, error) ? 1 : 0;
+        if (std::filesystem::remove("/dev/shm/" + name, error)) {
+          ++removed;
+          if (names != nullptr) names->push_back(name);
+        }
       }
     }
     return removed;
@@ -72,6 +90,7 @@ class ShmJanitor {
   }
 
   const std::set<std::string> before_;
+  bool allow_leftovers_ = false;
 };
 
 }  // namespace hil::testing

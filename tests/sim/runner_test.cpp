@@ -87,9 +87,10 @@ TEST(InProcessRunner, RunawayStateEndsTheRunWithAReason) {
   s.run.eval_end_s = 60;
   hil::sim::RunOutcome outcome;
   const auto records = run(s, &outcome);
-  if (outcome.complete) {
-    GTEST_SKIP() << "the loop did not run away in 60 s (|gamma| max stayed < 90 deg)";
-  }
+  // It runs away at about 4.6 s (the independent oracle sees the same step, tests/oracle); if it
+  // did not, divergence detection broke: a failure, never a skip.
+  ASSERT_FALSE(outcome.complete)
+      << "the loop did not run away in 60 s (|gamma| max stayed < 90 deg)";
   EXPECT_NE(outcome.end_reason.find("diverged"), std::string::npos) << outcome.end_reason;
   EXPECT_EQ(records.size(), outcome.steps_completed);
   for (const auto& r : records) {

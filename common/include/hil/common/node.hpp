@@ -85,7 +85,9 @@ struct RealtimeOptions {
   int spin_us = 0;  // the ticker sleeps until this long before a deadline, then spins
   bool realtime() const { return mode == "realtime"; }
   bool is_free_running(const std::string& participant) const;
-  bool hard(const std::string& participant) const;        // its overrun policy is hard
+  bool hard(const std::string& participant) const;  // its overrun policy is hard
+  // N of its overrun policy hard:N (hard = 1): N consecutive overruns abort the run; 0: soft.
+  long hard_after(const std::string& participant) const;
   bool stale_hard(const std::string& participant) const;  // its stale-input policy is hard
 };
 // Registers --mode, --overrun, --stale, --free-running, --rt-priority and --spin-us (`who` names
