@@ -5,3 +5,4 @@ target_include_directories(hil-latency PRIVATE latency)
 target_link_libraries(hil-latency PRIVATE hil::dds hil::process nlohmann_json::nlohmann_json
   hil::warnings)
 add_subdirectory(rig-adapter)  # hil-rig-adapter-template (tools/rig-adapter/README.md)
+add_subdirectory(rig-check)  # hil-rig-check, the conformance check of a participant (docs/rig-check.md)

@@ -21,3 +21,21 @@ endfunction()
 hil_rig_test(template_realtime 120 realtime)
 hil_rig_test(template_no_clock 60 no_clock)
 hil_rig_test(template_refuses_lockstep 90 lockstep)
+
+# hil-rig-check (tools/rig-check, docs/rig-check.md) on participants whose conformance is known:
+# check.sh CASE, each asserting the report's items (not only the exit status).
+function(hil_rig_check_test name timeout)
+  add_test(NAME rig.check.${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check.sh ${name})
+  set_tests_properties(rig.check.${name} PROPERTIES
+    LABELS integration
+    RUN_SERIAL TRUE
+    TIMEOUT ${timeout}
+    ENVIRONMENT "${HIL_RIG_TEST_ENV}")
+endfunction()
+
+hil_rig_check_test(template_realtime 150)
+hil_rig_check_test(plant_lockstep 150)
+hil_rig_check_test(plant_realtime 150)
+hil_rig_check_test(plant_frozen 150)
+hil_rig_check_test(by_hand 150)
+hil_rig_check_test(bad_usage 60)
