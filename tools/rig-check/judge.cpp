@@ -453,6 +453,24 @@ Item qos(const Context& c) {
     }
   }
   item.numbers["writers"] = writers;
+  // In the barrier: its step 0 went out (this observer has it) and yet the run never completed
+  // step 0. A volatile sample written before a consumer's reliable reader is matched never reaches
+  // it: the participant went READY too early, typically counting a best-effort observer (this one,
+  // matched first, or hil-monitor) as a consumer. The project's nodes count reliable readers only.
+  bool step0_seen = false;
+  for (const auto& d : c.seen.data) {
+    step0_seen =
+        step0_seen || (d.topic == 0 && !d.safe_state && d.step == 0 && d.run_id == c.run_id);
+  }
+  if (c.started && !c.setup.free_running && !c.completed && step0_seen &&
+      c.failure.find("step 0 not completed") != std::string::npos) {
+    problems.push_back(
+        "its step 0 went out (this observer received it) but the run never completed step 0 (" +
+        c.failure.substr(0, c.failure.find(';')) +
+        "): it was most likely READY before its consumers' reliable readers were matched (counting "
+        "a best-effort reader, such as this observer's, as a consumer); a participant must wait "
+        "for reliable readers only");
+  }
   if (!problems.empty()) {
     return fail(item, join(problems, "; ") +
                           (c.started ? "" : "; the run did not start (" + c.failure + ")"));
@@ -807,16 +825,15 @@ Item stale_input(const Context& c) {
   }
   item.numbers["steps_during_freeze"] = during.size();
   item.numbers["outputs_after_freeze"] = fresh;
+  item.numbers["lag_at_freeze"] = f.lag_at_stop;
   std::string text = fmt::format(
-      "actuator pid {} stopped for {}: {} new steps published during it{}", f.actuator_pid,
-      ms(f.cont_ns - f.stop_ns), during.size(),
+      "actuator pid {} stopped for {} ({} periods behind the clock then): {} new steps published "
+      "during it{}",
+      f.actuator_pid, ms(f.cont_ns - f.stop_ns), f.lag_at_stop, during.size(),
       during.empty() ? "" : fmt::format(" ({} .. {})", *during.begin(), *during.rbegin()));
   if (during.empty() && f.lost_at_cont > f.lost_at_stop) {
     return skip(item, text + fmt::format(": not judged, this observer lost {} of its samples then",
                                          f.lost_at_cont - f.lost_at_stop));
-  }
-  if (during.empty()) {
-    return fail(item, text + ": it stopped publishing while its input was frozen");
   }
   // Fresh input used again: its own input watchdog (stale_inputs over input_age.count, the periods
   // that used an input) after the actuator came back, from 300 ms after SIGCONT to its last status
@@ -828,6 +845,21 @@ Item stale_input(const Context& c) {
     if (after == nullptr && st->arrival_ns >= f.cont_ns + 100 * kMs) after = st;
     if (settled == nullptr && st->arrival_ns >= f.cont_ns + 300 * kMs) settled = st;
     if (st->state == hil::STATE_RUNNING) end = st;
+  }
+  if (during.empty()) {
+    // Its own missed deadlines over the freeze tell a held-up period loop (a write that waited on
+    // the stopped process, its CPU taken) from one that waits for its input (none counted).
+    std::string why = ": it stopped publishing while its input was frozen";
+    if (before != nullptr && after != nullptr) {
+      const std::uint64_t missed = after->overruns - before->overruns;
+      item.numbers["missed_during_freeze"] = missed;
+      const std::int64_t periods = (f.cont_ns - f.stop_ns) / std::max<std::int64_t>(1, c.dt_ns);
+      why += fmt::format(" (its own status counted {} missed deadlines over it{})", missed,
+                         2 * static_cast<std::int64_t>(missed) >= periods
+                             ? ": its period loop itself was held up, it was not waiting for input"
+                             : "");
+    }
+    return fail(item, text + why);
   }
   if (before != nullptr && after != nullptr) {
     item.numbers["stale_during_freeze"] = after->stale_inputs - before->stale_inputs;

@@ -50,6 +50,7 @@ struct FreezeFacts {
   std::int64_t stop_ns = 0, cont_ns = 0;
   std::int64_t step_at_stop = -1;  // the latest step of the participant seen at SIGSTOP
   std::uint64_t lost_at_stop = 0, lost_at_cont = 0;  // samples this observer knew it lost
+  std::int64_t lag_at_stop = 0;  // periods the actuator's outputs were behind the clock then
 };
 
 // The run folder and hil-run.

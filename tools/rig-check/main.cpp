@@ -56,6 +56,9 @@ using common::monotonic_ns;
 
 constexpr std::int64_t kMs = 1'000'000;
 constexpr std::int64_t kSecond = 1'000'000'000;
+// Item 8 freezes the actuator only while its outputs are at most this many periods behind the
+// clock (a few periods when the machine keeps up; 487 seen under a heavy load).
+constexpr std::int64_t kMaxFreezeLag = 50;
 
 struct Options {
   std::string role;
@@ -730,13 +733,33 @@ int main(int argc, char** argv) {
       process.gone_ns = now;
     }
     // Item 8: freeze the actuator in mid-run, once the participant's steps reached a third of
-    // the run (or a third of the run's time has passed since tick 0).
+    // the run (or a third of the run's time has passed since tick 0), and only while the loop
+    // keeps up with the clock: an actuator already far behind, frozen on top of it, can fall more
+    // than the real-time data writers' history (kRealtimeDataDepth samples) behind, and then
+    // loses commands for good and the run fails for the testbench's reason, not the rig's.
     if (freeze_wanted && !freeze.done && freeze.not_done.empty() && observer->tick0_ns() != 0) {
-      const bool due = observer->latest_step() >= static_cast<std::int64_t>(freeze_step) ||
-                       now > observer->tick0_ns() +
-                                 static_cast<std::int64_t>(freeze_step) * setup.dt_ns + 100 * kMs;
+      const std::int64_t since_tick0 = now - observer->tick0_ns();
+      const std::int64_t ticks = since_tick0 / setup.dt_ns;
+      const std::int64_t lag = ticks - observer->latest_input_step();
+      const bool due =
+          observer->latest_step() >= static_cast<std::int64_t>(freeze_step) ||
+          since_tick0 > static_cast<std::int64_t>(freeze_step) * setup.dt_ns + 100 * kMs;
+      const bool too_late = ticks > static_cast<std::int64_t>(2 * setup.steps / 3);
       if (observer->stop_ns() != 0) {
         freeze.not_done = "the run ended before the freeze point";
+      } else if (due && lag > kMaxFreezeLag) {
+        freeze.lag_at_stop = std::max(freeze.lag_at_stop, lag);
+        if (too_late) {
+          freeze.not_done =
+              "the loop never kept up with the clock from a third to two thirds of "
+              "the run (the actuator's outputs up to " +
+              std::to_string(freeze.lag_at_stop) + " periods behind the clock, more than " +
+              std::to_string(kMaxFreezeLag) +
+              "): frozen on top of that, the actuator could fall more than the " +
+              std::to_string(common::kRealtimeDataDepth) +
+              " samples of the real-time history behind and lose commands (a load "
+              "of this machine, not the rig's)";
+        }
       } else if (due) {
         const auto actuator = observer->actuator_status();
         const auto config = observer->config();
@@ -749,6 +772,7 @@ int main(int argc, char** argv) {
         } else {
           freeze.actuator_pid = actuator->pid;
           freeze.step_at_stop = observer->latest_step();
+          freeze.lag_at_stop = lag;
           freeze.lost_at_stop = observer->lost(0);
           freeze.stop_ns = monotonic_ns();
           frozen.stop(actuator->pid);
@@ -759,9 +783,10 @@ int main(int argc, char** argv) {
           sleep_until(freeze.cont_ns + 100 * kMs);
           freeze.lost_at_cont = observer->lost(0);
           freeze.done = true;
-          spdlog::info(
-              "item 8: actuator pid {} stopped for {} ms from step {}", freeze.actuator_pid,
-              static_cast<double>(freeze.cont_ns - freeze.stop_ns) * 1e-6, freeze.step_at_stop);
+          spdlog::info("item 8: actuator pid {} stopped for {} ms from step {} ({} periods behind)",
+                       freeze.actuator_pid,
+                       static_cast<double>(freeze.cont_ns - freeze.stop_ns) * 1e-6,
+                       freeze.step_at_stop, freeze.lag_at_stop);
         }
       }
     }

@@ -266,6 +266,8 @@ Observer::Observer(Role role, int domain) : role_(role) {
                                                     s.delta_rad(), writer_of(info)});
                     } else {
                       seen_.input_arrivals.push_back(now);
+                      const auto step = static_cast<std::int64_t>(s.stamp().step());
+                      if (step > latest_input_step_.load()) latest_input_step_.store(step);
                     }
                   })));
       break;

@@ -32,6 +32,8 @@ class Observer {
   std::int64_t stop_ns() const { return stop_ns_.load(); }    // TICK_STOP of this run, 0: not seen
   // The highest step of the role's first data topic seen so far in this run (-1: none).
   std::int64_t latest_step() const { return latest_step_.load(); }
+  // Role plant: the highest step of the actuator's outputs seen so far (-1: none).
+  std::int64_t latest_input_step() const { return latest_input_step_.load(); }
   std::optional<StatusRecord> latest_role_status() const;
   std::optional<StatusRecord> actuator_status() const;
   // How many samples of the role's topic `topic` this observer's reader knows it lost.
@@ -51,7 +53,7 @@ class Observer {
   const Role role_;
   mutable std::mutex mutex_;
   Observation seen_;
-  std::atomic<std::int64_t> tick0_ns_{0}, stop_ns_{0}, latest_step_{-1};
+  std::atomic<std::int64_t> tick0_ns_{0}, stop_ns_{0}, latest_step_{-1}, latest_input_step_{-1};
   std::atomic<std::uint64_t> run_id_{0};
   std::unique_ptr<Discovery> discovery_;  // outlives the participant
   std::unique_ptr<common::dds::Participant> participant_;
