@@ -141,9 +141,26 @@ std::string writer_guid(dds_entity_t reader, dds_instance_handle_t publication_h
 }
 
 std::uint32_t matched_readers(dds_entity_t writer) {
-  dds_publication_matched_status_t status{};
-  if (dds_get_publication_matched_status(writer, &status) < 0) return 0;
-  return status.current_count;
+  // Only readers that asked for reliable delivery count, as in the Fast DDS nodes
+  // (Writer::matched_reliable_count): a best-effort observer (hil-monitor, hil-rig-check) matched
+  // first must not make this plant READY before the run's consumers are matched (state 0 would be
+  // lost and the run stall at step 0; seen in 3 of 26 hil-rig-check runs).
+  dds_instance_handle_t handles[64];
+  const dds_return_t n = dds_get_matched_subscriptions(writer, handles, 64);
+  if (n < 0) return 0;
+  std::uint32_t reliable = 0;
+  for (dds_return_t i = 0; i < n && i < 64; ++i) {
+    dds_builtintopic_endpoint_t* reader = dds_get_matched_subscription_data(writer, handles[i]);
+    if (reader == nullptr) continue;
+    dds_reliability_kind_t kind = DDS_RELIABILITY_BEST_EFFORT;
+    dds_duration_t blocking = 0;
+    if (reader->qos != nullptr && dds_qget_reliability(reader->qos, &kind, &blocking) &&
+        kind == DDS_RELIABILITY_RELIABLE) {
+      ++reliable;
+    }
+    dds_builtintopic_free_endpoint(reader);
+  }
+  return reliable;
 }
 
 std::uint32_t matched_writers(dds_entity_t reader) {

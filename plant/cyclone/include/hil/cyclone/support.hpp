@@ -86,7 +86,8 @@ int take_each(dds_entity_t reader, F&& on_sample) {
 // The GUID of the writer of a received sample, as hex ("01.0f....|0.0.1.3"), or "?".
 std::string writer_guid(dds_entity_t reader, dds_instance_handle_t publication_handle);
 
-// Number of matched remote readers of a writer / writers of a reader (0 on error).
+// Number of matched reliable readers of a writer (best-effort observers do not count) / of
+// matched writers of a reader (0 on error).
 std::uint32_t matched_readers(dds_entity_t writer);
 std::uint32_t matched_writers(dds_entity_t reader);
 
