@@ -244,7 +244,7 @@ const std::vector<BoolParam>& bool_params() {
   static const std::vector<BoolParam> table = {
       {"safe_state.hold_last", [](Scenario& s) -> bool& { return s.safe_state.hold_last; },
        "at the end of a run (stop, abort, lost clock or peer) the actuator holds its last delta; "
-       "false: it goes to safe_state.neutral_deg"},
+       "false (the default): it goes to safe_state.neutral_deg"},
       {"initial.trim", [](Scenario& s) -> bool& { return s.initial_trim; },
        "start from the trim at initial.gamma_deg (theta, q from trim)"},
       {"controller.dsc.freeze_zeta_while_limited",

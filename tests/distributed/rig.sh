@@ -8,7 +8,7 @@
 #                  within a bounded time naming the plant; the actuator sends its safe state.
 #   rig_freezes    the plant stops publishing at 1.5 s, heartbeat alive (--mock-freeze-at-s): the
 #                  controller's silence watchdog fails the run naming the plant.
-#   stale_soft     a 300 ms hiccup of the rig against a 100 ms limit: the run completes, the stale
+#   stale_soft     an 800 ms hiccup of the rig against a 300 ms limit: the run completes, the stale
 #                  steps are counted and the summary warns.
 #   stale_hard     the same hiccup, --stale controller=hard, no silence limit: the first stale step
 #                  aborts the run naming the controller and the policy, after the hiccup began.
@@ -70,7 +70,8 @@ case $case_name in
     expect_failure_naming "plant \(free-running rig\) lost: no heartbeat|no new hil/plant/state sample from the plant"
     rows=$(rows "$WORK/run/timeseries.csv")
     [ "$rows" -lt 3000 ] || fail "$rows rows: the run went on to the end"
-    grep -q "safe state: delta" "$WORK/run/actuator.log" || fail "the actuator sent no safe state"
+    grep -q "safe state: delta 0 deg (neutral) sent as step" "$WORK/run/actuator.log" ||
+      fail "the actuator sent no neutral safe state (the default): $(grep -i safe "$WORK/run/actuator.log")"
     check_no_orphans "$m"
     pass "rig killed at 1.5 s: $(grep -Eo 'failed: [^;]*' "$out" | head -1); $rows rows; safe state sent"
     ;;
@@ -83,38 +84,39 @@ case $case_name in
     pass "rig frozen at 1.5 s: $(grep -Eo 'no new hil/plant/state sample from the plant for [0-9]+ ms' "$out" | head -1)"
     ;;
   stale_soft)
-    # A 300 ms hiccup of the rig (nothing published, heartbeat alive) against a 100-period (100 ms)
-    # limit: about 200 stale steps, which natural jitter cannot make (it would need ages of 100 ms),
-    # and shorter than the 0.5 s silence that fails the run.
-    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 100"
+    # An 800 ms hiccup of the rig (nothing published, heartbeat alive) against a 300-period (300 ms)
+    # limit: about 500 stale steps. Natural delays do not make that: on this machine loaded by two
+    # test suites at once the oldest state the controller used was 164 ms. The silence limit is
+    # lifted (this case is about stale steps, rig_freezes about silence).
+    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 300" "rig_silence_s = 3600"
     start launcher "$HIL_BIN/hil-run" "$WORK/rt2.toml" --out "$WORK/run" --no-figures --domain "$domain" \
       --mode realtime --free-running plant --external plant
     launcher=$LAST_PID
     start plant "$HIL_BIN/hil-plant" --domain "$domain" --scenario "$WORK/rt2.toml" \
-      --mock-stall-at-s 1 --mock-stall-ms 300
+      --mock-stall-at-s 1 --mock-stall-ms 800
     wait_exit "$launcher" 60
     [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$out")"
     grep -q "mock rig: stalled from period" "$WORK/plant.out" || fail "the plant did not stall"
     stale=$(jqr "$m" .realtime.stale_inputs.controller.stale)
-    jq -e '.realtime.stale_inputs.controller.stale >= 100 and
-           .realtime.stale_inputs.controller.max_age_ns == 100000000' "$m" >/dev/null ||
-      fail "stale inputs after a 300 ms stall with a 100 ms limit: $(jq -c .realtime.stale_inputs "$m")"
+    jq -e '.realtime.stale_inputs.controller.stale >= 300 and
+           .realtime.stale_inputs.controller.max_age_ns == 300000000' "$m" >/dev/null ||
+      fail "stale inputs after an 800 ms stall with a 300 ms limit: $(jq -c .realtime.stale_inputs "$m")"
     grep -q "^WARNING: controller used a stale input at" "$out" || fail "no warning in the summary: $(tail -n 12 "$out")"
     grep -q "stale at controller" "$out" || fail "the summary's loop health has no stale line"
     jq -e '[.warnings[] | select(test("controller used a stale input"))] | length == 1' "$m" >/dev/null ||
       fail "metrics.json warnings: $(jq -c .warnings "$m")"
-    pass "300 ms stall: completed with $stale stale steps (limit 100 ms), warned: $(grep '^WARNING: controller' "$out")"
+    pass "800 ms stall: completed with $stale stale steps (limit 300 ms), warned: $(grep '^WARNING: controller' "$out")"
     ;;
   stale_hard)
-    # The same hiccup with --stale controller=hard: the first step on a sample older than 100 ms
-    # aborts the run, after the stall began (rig time 1 s), never before (natural ages are ~1 ms).
-    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 100" "rig_silence_s = 3600"
+    # The same hiccup with --stale controller=hard: the first step on a sample older than 300 ms
+    # aborts the run, after the stall began (rig time 1 s), never before.
+    derived_scenario "$WORK/rt2.toml" "$WORK/rt.toml" "[watchdog]" "state_max_age_periods = 300" "rig_silence_s = 3600"
     start launcher "$HIL_BIN/hil-run" "$WORK/rt2.toml" --out "$WORK/run" --no-figures --domain "$domain" \
       --mode realtime --free-running plant --external plant --stale controller=hard
     launcher=$LAST_PID
     start plant "$HIL_BIN/hil-plant" --domain "$domain" --scenario "$WORK/rt2.toml" \
-      --mock-stall-at-s 1 --mock-stall-ms 300
-    expect_failure_naming "controller used a stale input at [0-9]+ step\(s\) \(older than 100000 us; stale policy hard\)"
+      --mock-stall-at-s 1 --mock-stall-ms 800
+    expect_failure_naming "controller used a stale input at [0-9]+ step\(s\) \(older than 300000 us; stale policy hard\)"
     grep -q "mock rig: stalled from period" "$WORK/plant.out" || fail "the plant did not stall"
     rows=$(rows "$WORK/run/timeseries.csv")
     [ "$rows" -ge 1000 ] || fail "aborted at $rows rows: before the stall began (rig time 1 s)"

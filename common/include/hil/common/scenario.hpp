@@ -53,9 +53,11 @@ struct WatchdogSettings {
 };
 
 // What the actuator side commands when a run ends, however it ends (stop, abort, lost clock, lost
-// peer): the last delta held, or a neutral elevator.
+// peer): a neutral elevator (the default), or the last delta held. Neutral by default: at the end
+// of Example 9 the last delta is 44.7 deg (the controller sits at its guard limit on most steps),
+// and holding it would leave a rig's surface near full deflection.
 struct SafeStateSettings {
-  bool hold_last = true;     // true: hold the last delta; false: go to neutral_rad
+  bool hold_last = false;    // true: hold the last delta; false: go to neutral_rad
   double neutral_rad = 0.0;  // the neutral elevator
 };
 
