@@ -530,6 +530,14 @@ void NodeRuntime::check_latest_input() {
   }
 }
 
+bool NodeRuntime::known_writer(const char* topic, const dds::SampleInfo& info) {
+  std::lock_guard<std::mutex> lock(writers_mutex_);
+  for (const auto& [known_topic, writer] : topic_writers_) {
+    if (std::strcmp(known_topic, topic) == 0) return writer == info.publication_handle;
+  }
+  return false;
+}
+
 bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) {
   eprosima::fastrtps::rtps::InstanceHandle_t first;
   {
@@ -761,6 +769,17 @@ bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
   if (expected_step && stamp.step() != *expected_step) {
     reject(topic, info,
            "step " + std::to_string(stamp.step()) + ", expected " + std::to_string(*expected_step));
+    if (realtime() && stamp.step() > *expected_step && known_writer(topic, info) &&
+        !ended_.load()) {
+      // The topic's own writer is past the step this participant waits for: the writer's history
+      // (kRealtimeDataDepth samples) overflowed while this participant was behind, and the step
+      // is lost for good. Waiting would end only at the step timeout, rejecting every later
+      // sample; say what happened instead.
+      fail(std::string(topic) + " step " + std::to_string(*expected_step) +
+           " was lost: its writer is at step " + std::to_string(stamp.step()) + " (more than " +
+           std::to_string(kRealtimeDataDepth) +
+           " samples behind in real time: the writer's history dropped it)");
+    }
     return false;
   }
   if (stamp.t_ns() != static_cast<std::int64_t>(stamp.step()) * run_config_.dt_ns()) {

@@ -247,6 +247,8 @@ class NodeRuntime {
   // topic; a valid sample from another writer (a second plant, a forgotten simulation next to the
   // rig) fails the run naming both writers. Call after the sample's checks, before using it.
   bool accept_writer(const char* topic, const dds::SampleInfo& info);
+  // Whether the sample's writer is the one that owns `topic` in this run (accept_writer).
+  bool known_writer(const char* topic, const dds::SampleInfo& info);
   // Waits (bounded) until the status readers acknowledged the last status sample.
   void wait_status_delivered(std::chrono::milliseconds timeout);
   void set_last_step(std::uint64_t step) { last_step_.store(step); }
