@@ -1,9 +1,11 @@
 // hil-monitor: see the testbench's topics live (docs/monitor.md). A read-only participant: it
 // never writes, and it is not in the barrier, so it never slows a run (a slow monitor loses its
 // own samples, not the loop's).
-//   hil-monitor list [--wait-s S]            participants (from their status) and topics
-//   (discovery) hil-monitor echo TOPIC [--count N]       samples as text with units hil-monitor hz
-//   TOPIC [--duration-s S]    rate and inter-arrival jitter, once a second
+//   hil-monitor list [--wait-s S] [--expect NAME,...] [--expect-topic TOPIC:W:R]
+//       participants (from their status) and topics (discovery)
+//   hil-monitor echo TOPIC [--count N]                 samples as text with units
+//   hil-monitor hz TOPIC [--count N] [--duration-s S]  rate and inter-arrival jitter, per second
+//   hil-monitor watch [--count N] [--duration-s S]     the loop at a glance
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +18,9 @@
 #include <mutex>
 #include <set>
 #include <thread>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -45,16 +50,38 @@ using namespace hil::common;
 namespace hdds = hil::common::dds;
 namespace fdds = eprosima::fastdds::dds;
 
-// One sample as text, with its arrival time (monotonic ns).
-using OnSample = std::function<void(const std::string& text, std::int64_t arrival_ns)>;
+// What hz needs of a sample besides its text: when it arrived here (CLOCK_MONOTONIC), the
+// writer's source timestamp (CLOCK_REALTIME of the writer at write(), set by Fast DDS), and the
+// step of a per-step sample (its StepStamp).
+struct SampleMeta {
+  std::int64_t arrival_ns = 0;
+  std::int64_t source_ns = 0;
+  bool has_step = false;
+  std::uint64_t step = 0;
+};
+// One sample as text, with its arrival and stamps.
+using OnSample = std::function<void(const std::string& text, const SampleMeta& meta)>;
 using Subscribe = std::function<std::shared_ptr<void>(hdds::Participant&, const OnSample&)>;
+
+template <class T, class = void>
+struct HasStepStamp : std::false_type {};
+template <class T>
+struct HasStepStamp<T, std::void_t<decltype(std::declval<const T&>().stamp().step())>>
+    : std::true_type {};
 
 template <class T, class PubSubType>
 Subscribe subscriber(const char* topic, hdds::QosPreset qos) {
   return [topic, qos](hdds::Participant& participant, const OnSample& on_sample) {
     return std::make_shared<hdds::Reader<T, PubSubType>>(participant.make_reader<T, PubSubType>(
-        topic, qos, [on_sample](const T& sample, const hdds::SampleInfo&) {
-          on_sample(hil::monitor::format(sample), monotonic_ns());
+        topic, qos, [on_sample](const T& sample, const hdds::SampleInfo& info) {
+          SampleMeta meta;
+          meta.arrival_ns = monotonic_ns();
+          meta.source_ns = info.source_timestamp.to_ns();
+          if constexpr (HasStepStamp<T>::value) {
+            meta.has_step = true;
+            meta.step = sample.stamp().step();
+          }
+          on_sample(hil::monitor::format(sample), meta);
         }));
   };
 }
@@ -145,7 +172,7 @@ int run_echo(const NodeOptions& options, const std::string& topic, std::uint64_t
   auto participant = hil::monitor::make_observer_participant(options);
   std::mutex mutex;
   std::uint64_t printed = 0;
-  auto reader = entry->subscribe(*participant, [&](const std::string& text, std::int64_t) {
+  auto reader = entry->subscribe(*participant, [&](const std::string& text, const SampleMeta&) {
     std::lock_guard<std::mutex> lock(mutex);
     if (count != 0 && printed >= count) return;
     std::printf("%s: %s\n", topic.c_str(), text.c_str());
@@ -172,59 +199,98 @@ int run_echo(const NodeOptions& options, const std::string& topic, std::uint64_t
   return Shutdown::requested() ? kExitInterrupted : kExitOk;
 }
 
-int run_hz(const NodeOptions& options, const std::string& topic, double duration_s,
-           double window_s) {
+// Rate and inter-arrival jitter per window; with --count, stops after N samples. At the end, a
+// summary over every sample counted (from the first to the last arrival), with what the samples
+// themselves say about the same stretch: their writer's source timestamps and their steps, so a
+// caller can check the measured rate against the writer's own (tests/monitor/monitor_cli.sh).
+int run_hz(const NodeOptions& options, const std::string& topic, double duration_s, double window_s,
+           std::uint64_t count) {
   const TopicEntry* entry = find_topic(topic);
   if (entry == nullptr) return kExitUsage;
   auto participant = hil::monitor::make_observer_participant(options);
   std::mutex mutex;
   std::vector<std::int64_t> arrivals;  // of the current window
   std::uint64_t total = 0;
-  auto reader = entry->subscribe(*participant, [&](const std::string&, std::int64_t arrival_ns) {
+  SampleMeta first, last;
+  auto reader = entry->subscribe(*participant, [&](const std::string&, const SampleMeta& meta) {
     std::lock_guard<std::mutex> lock(mutex);
-    arrivals.push_back(arrival_ns);
+    if (count != 0 && total >= count) return;  // the N samples are counted: the rest is not
+    arrivals.push_back(meta.arrival_ns);
+    if (total == 0) first = meta;
+    last = meta;
     ++total;
   });
-  const auto start = std::chrono::steady_clock::now();
+  using SteadyClock = std::chrono::steady_clock;
+  const auto start = SteadyClock::now();
+  auto window_start = start;
+  const auto window = std::chrono::duration<double>(window_s);
   while (!Shutdown::requested()) {
-    if (!sleep_interruptible(std::chrono::milliseconds(static_cast<long>(window_s * 1000)))) break;
-    std::vector<std::int64_t> window;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const auto now = SteadyClock::now();
+    bool counted = false;
+    std::vector<std::int64_t> samples;
+    const bool window_done = now - window_start >= window;
     {
       std::lock_guard<std::mutex> lock(mutex);
-      window.swap(arrivals);
+      counted = count != 0 && total >= count;
+      if (window_done) samples.swap(arrivals);
     }
-    if (window.size() < 2) {
-      std::printf("%s: %zu sample(s) in %.1f s\n", topic.c_str(), window.size(), window_s);
+    // With --count, the last (partial) window is not printed: its samples are in the total.
+    if (counted) break;
+    if (!window_done) continue;
+    // The rate over the window's real length (a loaded machine wakes this thread late).
+    const double length_s = std::chrono::duration<double>(now - window_start).count();
+    window_start = now;
+    if (samples.size() < 2) {
+      std::printf("%s: %zu sample(s) in %.1f s\n", topic.c_str(), samples.size(), length_s);
     } else {
       double sum = 0, sum2 = 0, lo = 1e300, hi = 0;
-      for (std::size_t i = 1; i < window.size(); ++i) {
-        const double gap = static_cast<double>(window[i] - window[i - 1]) * 1e-6;  // ms
+      for (std::size_t i = 1; i < samples.size(); ++i) {
+        const double gap = static_cast<double>(samples[i] - samples[i - 1]) * 1e-6;  // ms
         sum += gap;
         sum2 += gap * gap;
         lo = std::min(lo, gap);
         hi = std::max(hi, gap);
       }
-      const double n = static_cast<double>(window.size() - 1);
+      const double n = static_cast<double>(samples.size() - 1);
       const double mean = sum / n;
       const double sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
       std::printf(
           "%s: %.1f Hz  inter-arrival mean %.3f ms  std %.3f ms  min %.3f ms  max %.3f ms  (%zu "
           "samples)\n",
-          topic.c_str(), static_cast<double>(window.size()) / window_s, mean, sd, lo, hi,
-          window.size());
+          topic.c_str(), static_cast<double>(samples.size()) / length_s, mean, sd, lo, hi,
+          samples.size());
     }
     std::fflush(stdout);
-    if (duration_s > 0 &&
-        std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) {
-      break;
-    }
+    if (duration_s > 0 && now - start >= std::chrono::duration<double>(duration_s)) break;
   }
   reader.reset();
   participant.reset();
+  // The callback cannot run any more: the reader and its participant are gone.
   if (total == 0) {
     std::fprintf(stderr, "hil-monitor: no sample on %s (domain %d)\n", topic.c_str(),
                  options.common.domain_id);
     return kExitFailure;
+  }
+  if (total >= 2) {
+    const double arrival_s = static_cast<double>(last.arrival_ns - first.arrival_ns) * 1e-9;
+    const double source_s = static_cast<double>(last.source_ns - first.source_ns) * 1e-9;
+    std::string steps;
+    if (first.has_step) steps = fmt::format("; steps {} to {}", first.step, last.step);
+    std::printf(
+        "%s: total %llu samples in %.6f s (first to last arrival): %.1f Hz; their source "
+        "timestamps %.6f s apart%s\n",
+        topic.c_str(), static_cast<unsigned long long>(total), arrival_s,
+        arrival_s > 0 ? static_cast<double>(total - 1) / arrival_s : 0.0, source_s, steps.c_str());
+  } else {
+    std::printf("%s: total 1 sample\n", topic.c_str());
+  }
+  std::fflush(stdout);
+  if (count != 0 && total < count) {
+    std::fprintf(stderr, "hil-monitor: %llu of %llu samples on %s (domain %d)\n",
+                 static_cast<unsigned long long>(total), static_cast<unsigned long long>(count),
+                 topic.c_str(), options.common.domain_id);
+    return Shutdown::requested() ? kExitInterrupted : kExitFailure;
   }
   return Shutdown::requested() ? kExitInterrupted : kExitOk;
 }
@@ -277,8 +343,11 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
 
 // The loop at a glance: the latest sample of each per-step topic, the rate, every participant's
 // state. Reads only the latest (best effort, no queue to drain), so it keeps up at any speed.
+// A "full" refresh (what --count counts) shows the whole loop: a step newer than the previous
+// full refresh's, from all three per-step topics, at least one whole step in the metrics window,
+// and a status from every participant the run configuration names in its barrier.
 int run_watch(const NodeOptions& options, double duration_s, double period_s, bool plain,
-              double window_s) {
+              double window_s, std::uint64_t count) {
   auto participant = hil::monitor::make_observer_participant(options);
   hil::monitor::LoopMetricsOptions metrics_options;
   metrics_options.window_s = window_s;
@@ -299,6 +368,7 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
   bool have_last = false;
   auto last_time = start;
   bool seen = false;
+  std::uint64_t full_refreshes = 0, last_full_step = 0;
   while (!Shutdown::requested()) {
     if (!sleep_interruptible(std::chrono::milliseconds(static_cast<long>(period_s * 1000)))) break;
     unsigned parts = 0;
@@ -336,12 +406,23 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
     }
     text += "  |  " + (states.empty() ? std::string("no participant seen") : states);
     const std::string metrics_text = hil::monitor::format(snapshot);
+    bool everyone = config.has_value();
+    if (config) {
+      for (const auto& name : config->required())
+        everyone = everyone && peers.count(name.to_string()) > 0;
+    }
+    if (parts == 7u && snapshot.steps > 0 && everyone &&
+        (full_refreshes == 0 || x.step > last_full_step)) {
+      ++full_refreshes;
+      last_full_step = x.step;
+    }
     if (plain) {
       std::printf("watch: %s\nwatch: %s\n", text.c_str(), metrics_text.c_str());
     } else {
       std::printf("\033[H\033[2J%s\n%s\n", text.c_str(), metrics_text.c_str());  // one screen
     }
     std::fflush(stdout);
+    if (count != 0 && full_refreshes >= count) break;
     if (duration_s > 0 &&
         std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(duration_s)) {
       break;
@@ -358,10 +439,65 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
     std::fprintf(stderr, "hil-monitor: nothing seen on domain %d\n", options.common.domain_id);
     return kExitFailure;
   }
+  if (count != 0 && full_refreshes < count && !Shutdown::requested()) {
+    std::fprintf(stderr, "hil-monitor: %llu of %llu full refreshes (domain %d)\n",
+                 static_cast<unsigned long long>(full_refreshes),
+                 static_cast<unsigned long long>(count), options.common.domain_id);
+    return kExitFailure;
+  }
   return Shutdown::requested() ? kExitInterrupted : kExitOk;
 }
 
-int run_list(const NodeOptions& options, double wait_s) {
+// list --expect-topic TOPIC[:W[:R]]: at least W writers and R readers discovered (default 1 and 1).
+struct TopicExpectation {
+  std::string topic;
+  std::size_t writers = 1, readers = 1;
+};
+
+// "TOPIC", "TOPIC:W" or "TOPIC:W:R"; false (and a message) for anything else.
+bool parse_topic_expectation(const std::string& text, TopicExpectation* out) {
+  const auto number = [](const std::string& part, std::size_t* value) {
+    if (part.empty() || part.size() > 6 ||
+        part.find_first_not_of("0123456789") != std::string::npos) {
+      return false;
+    }
+    *value = static_cast<std::size_t>(std::stoul(part));
+    return true;
+  };
+  const auto first = text.find(':');
+  out->topic = text.substr(0, first);
+  bool ok = !out->topic.empty();
+  if (ok && first != std::string::npos) {
+    const auto second = text.find(':', first + 1);
+    ok = number(text.substr(first + 1,
+                            second == std::string::npos ? std::string::npos : second - first - 1),
+                &out->writers);
+    if (ok && second != std::string::npos) ok = number(text.substr(second + 1), &out->readers);
+  }
+  if (!ok) {
+    std::fprintf(stderr,
+                 "hil-monitor list: --expect-topic %s: expected TOPIC, TOPIC:WRITERS or "
+                 "TOPIC:WRITERS:READERS (e.g. hil/plant/state:1:2)\n",
+                 text.c_str());
+  }
+  return ok;
+}
+
+// Listens for wait_s, or, with expectations, until they are all met (at most wait_s); then prints.
+// Exit 1 if an expectation was not met (named on stderr) or nothing was seen.
+int run_list(const NodeOptions& options, double wait_s, const std::vector<std::string>& expect,
+             const std::vector<std::string>& expect_topics) {
+  std::vector<TopicExpectation> topic_expectations;
+  for (const auto& text : expect_topics) {
+    TopicExpectation e;
+    if (!parse_topic_expectation(text, &e)) return kExitUsage;
+    if (known_topics().count(e.topic) == 0) {
+      std::fprintf(stderr, "hil-monitor list: --expect-topic: unknown topic '%s' (known: %s)\n",
+                   e.topic.c_str(), known_list().c_str());
+      return kExitUsage;
+    }
+    topic_expectations.push_back(e);
+  }
   auto participant = hil::monitor::make_observer_participant(options);
   DiscoveryListener discovery;
   participant->native()->set_listener(&discovery, fdds::StatusMask::none());
@@ -375,7 +511,44 @@ int run_list(const NodeOptions& options, double wait_s) {
             status[s.participant().to_string() + "@" + s.host().to_string() + ":" +
                    std::to_string(s.pid())] = s;
           });
-  sleep_interruptible(std::chrono::milliseconds(static_cast<long>(wait_s * 1000)));
+  // What is still missing of the expectations ("" once every one is met).
+  const auto unmet = [&]() {
+    std::string missing;
+    const auto add = [&missing](const std::string& what) {
+      missing += (missing.empty() ? "" : "; ") + what;
+    };
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      for (const auto& name : expect) {
+        bool found = false;
+        for (const auto& [key, s] : status) found = found || s.participant().to_string() == name;
+        if (!found) add("no status from " + name);
+      }
+    }
+    const auto found = discovery.topics();
+    for (const auto& e : topic_expectations) {
+      const auto it = found.find(e.topic);
+      const std::size_t w = it == found.end() ? 0 : it->second.writers.size();
+      const std::size_t r = it == found.end() ? 0 : it->second.readers.size();
+      if (w < e.writers || r < e.readers) {
+        add(fmt::format("{}: {} writer(s), {} reader(s), expected at least {} and {}", e.topic, w,
+                        r, e.writers, e.readers));
+      }
+    }
+    return missing;
+  };
+  const bool expecting = !expect.empty() || !topic_expectations.empty();
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(wait_s * 1000));
+  if (!expecting) {
+    sleep_interruptible(std::chrono::milliseconds(static_cast<long>(wait_s * 1000)));
+  } else {
+    while (!Shutdown::requested() && std::chrono::steady_clock::now() < deadline &&
+           !unmet().empty()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  const std::string missing = expecting ? unmet() : std::string();
   const auto found = discovery.topics();
   participant->native()->set_listener(nullptr);
   std::map<std::string, hil::ParticipantStatus> seen;
@@ -401,6 +574,11 @@ int run_list(const NodeOptions& options, double wait_s) {
   std::fflush(stdout);
   status_reader = {};
   participant.reset();
+  if (!missing.empty()) {
+    std::fprintf(stderr, "hil-monitor list: expectations not met within %g s (domain %d): %s\n",
+                 wait_s, options.common.domain_id, missing.c_str());
+    return Shutdown::requested() ? kExitInterrupted : kExitFailure;
+  }
   if (seen.empty() && found.empty()) {
     std::fprintf(stderr, "hil-monitor: nothing seen on domain %d within %g s\n",
                  options.common.domain_id, wait_s);
@@ -421,9 +599,19 @@ int main(int argc, char** argv) {
   std::uint64_t count = 0;
   std::string topic;
   auto* list = app.add_subcommand("list", "participants and topics, discovered live");
-  list->add_option("--wait-s", wait_s, "how long to listen before printing")
+  list->add_option("--wait-s", wait_s,
+                   "how long to listen before printing; with --expect or --expect-topic, the most "
+                   "it waits for them")
       ->check(CLI::Range(0.1, 600.0))
       ->capture_default_str();
+  std::vector<std::string> expect, expect_topics;
+  list->add_option("--expect", expect,
+                   "print as soon as a status of each of these participants was seen (NAME,... or "
+                   "repeated); exit 1 if one is missing after --wait-s")
+      ->delimiter(',');
+  list->add_option("--expect-topic", expect_topics,
+                   "TOPIC[:W[:R]]: print as soon as at least W writers and R readers of TOPIC "
+                   "were discovered (default 1 and 1; repeatable); exit 1 if not after --wait-s");
   auto* echo = app.add_subcommand("echo", "print the samples of a topic, with units");
   echo->add_option("topic", topic, "topic name, e.g. hil/plant/state")->required();
   echo->add_option("--count,-n", count, "stop after N samples (0 = until the timeout or ^C)");
@@ -434,6 +622,8 @@ int main(int argc, char** argv) {
   hz->add_option("topic", topic, "topic name")->required();
   hz->add_option("--duration-s", duration_s, "stop after this long (0 = until ^C)")
       ->check(CLI::Range(0.0, 1e6));
+  hz->add_option("--count,-n", count,
+                 "stop after N samples (0 = no limit); exit 1 if fewer came by --duration-s");
   hz->add_option("--window-s", window_s, "length of each report's window")
       ->check(CLI::Range(0.05, 600.0))
       ->capture_default_str();
@@ -446,6 +636,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.05, 60.0))
       ->capture_default_str();
   watch->add_flag("--plain", plain, "two lines per refresh instead of redrawing the screen");
+  watch->add_option("--count,-n", count,
+                    "stop after N full refreshes (0 = no limit): each with a newer step from all "
+                    "three loop topics, a whole step in the metrics and a status from every "
+                    "participant in the run's barrier; exit 1 if fewer by --duration-s");
   double metrics_window_s = 2.0;
   watch->add_option("--window-s", metrics_window_s, "window of the live control metrics")
       ->check(CLI::Range(0.01, 3600.0))
@@ -461,11 +655,11 @@ int main(int argc, char** argv) {
     for (const auto& command : more) {
       if (command.subcommand->parsed()) return command.run();
     }
-    if (list->parsed()) return run_list(options, wait_s);
+    if (list->parsed()) return run_list(options, wait_s, expect, expect_topics);
     if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
     if (watch->parsed())
-      return run_watch(options, duration_s, period_s, plain || !isatty(1), metrics_window_s);
-    return run_hz(options, topic, duration_s, window_s);
+      return run_watch(options, duration_s, period_s, plain || !isatty(1), metrics_window_s, count);
+    return run_hz(options, topic, duration_s, window_s, count);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hil-monitor: %s\n", e.what());
     return kExitFailure;

@@ -3,7 +3,9 @@
 # this machine's, the wildcard, a non-address, a port out of range (all exit 2), and a port in use
 # (exit 1, naming it). None of these reaches DDS; the port-in-use case runs a first server.
 source "$(dirname "$0")/../distributed/lib.sh"
-domain=$(( 227 + RANDOM % 6 ))   # this test's domains: 227-232
+source "$(dirname "$0")/lease.sh"
+lease_domain 227 232   # this test's domains: 227-232
+domain=$DOMAIN
 serve() { timeout 20 "$HIL_BIN/hil-monitor" --domain "$domain" serve "$@"; }
 
 expect_refusal() {  # expect_refusal STATUS MESSAGE ARGS...

@@ -8,8 +8,5 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-$root/build}
 mkdir -p "$root/docs/figures"
 export HIL_DASHBOARD_FIGURE="$root/docs/figures/dashboard.png"
-# Example 9 run for 40 s instead of 20 (same scenario otherwise): on a loaded machine the page may
-# reach t = 12 s late, and the run must still be going for the second screenshot.
-export HIL_DASHBOARD_RUN_S=${HIL_DASHBOARD_RUN_S:-40}
 unshare -n bash -c 'ip link set lo up && ctest --test-dir "$0" -R "^monitor\.dashboard$" --output-on-failure' "$build"
 echo "wrote $HIL_DASHBOARD_FIGURE"

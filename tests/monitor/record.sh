@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
-# hil-monitor record against live runs (docs/monitor-record.md). DDS domains 210-220.
+# hil-monitor record against live runs (docs/monitor-record.md). DDS domains 210-220 (leased).
 #   record.sh barrier     hil-run --expect monitor, lockstep at full speed, recorded in the barrier:
 #                         timeseries.csv byte-identical to hil-sim's, every step 0..N-1 on every
 #                         per-step topic of the MCAP, the independent npm check passes
-#   record.sh besteffort  a recording outside the barrier of a full-speed run: it completes, every row
-#                         it wrote is hil-sim's, recorded + missing = steps; a --duration-s recording
-#                         closes a valid MCAP; --barrier against a run that does not expect it is refused
+#   record.sh besteffort  a recording outside the barrier of a run paced to real time: it completes,
+#                         every row it wrote is hil-sim's, recorded + missing = steps; a --duration-s 2
+#                         recording ends by itself before the (6 s at least) run does, with a valid
+#                         MCAP; --barrier against a run that does not expect it is refused
 #   record.sh badinput    a non-empty folder, an unwritable folder, no run within --wait-s: a clear
 #                         error, a non-zero exit, nothing written
 #   record.sh memory      the recorder's peak RSS does not grow with the run's length (it streams)
 source "$(dirname "$0")/../distributed/lib.sh"
+source "$(dirname "$0")/lease.sh"
 part=${1:?part}
 CHECK_DIR="$HIL_SOURCE_DIR/tests/monitor/mcap-check"
 mon() { "$HIL_BIN/hil-monitor" --domain "$domain" "$@"; }
@@ -23,7 +25,8 @@ mcap_check() {  # mcap_check RUN_DIR [check.js options]
 
 case "$part" in
 barrier)
-  domain=210
+  lease_domain 210 220
+  domain=$DOMAIN
   short_scenario "$WORK/s.toml" 4
   run_sim "$WORK/s.toml" "$WORK/sim"
   steps=$(rows "$WORK/sim/timeseries.csv")
@@ -57,7 +60,8 @@ barrier)
   ;;
 
 besteffort)
-  domain=211
+  lease_domain 210 220
+  domain=$DOMAIN
   short_scenario "$WORK/s.toml" 6
   run_sim "$WORK/s.toml" "$WORK/sim"
   steps=$(rows "$WORK/sim/timeseries.csv")
@@ -70,7 +74,12 @@ besteffort)
   start refused "$HIL_BIN/hil-monitor" --domain "$domain" record --barrier --name monitor3 \
     --out "$WORK/refused" --wait-s 30
   refused_pid=$LAST_PID
-  start run "$HIL_BIN/hil-run" "$WORK/s.toml" --out "$WORK/run" --no-figures --quiet --domain "$domain"
+  # Paced to real time: the run's 6000 steps take 6 s or more at any speed of the loop, so the
+  # --duration-s 2 recording (2 s from the run configuration, which comes before step 0) ends
+  # before the run does however fast the machine is (at full speed, a loop above 3000 steps/s
+  # would finish first).
+  start run "$HIL_BIN/hil-run" "$WORK/s.toml" --out "$WORK/run" --no-figures --quiet --domain "$domain" \
+    --rtf 1
   run_pid=$LAST_PID
   wait_exit "$refused_pid" 60
   [ "$EXIT_STATUS" -eq 2 ] && grep -q "does not expect 'monitor3' in its barrier" "$WORK/refused.out" ||
@@ -99,14 +108,15 @@ besteffort)
   # --duration-s: ended early, by itself, with a complete MCAP.
   [ "$(jqr "$WORK/short/metrics.json" .end_reason)" = duration ] || fail "short: $(cat "$WORK/short/metrics.json")"
   short_rows=$(rows "$WORK/short/timeseries.csv")
-  [ "$short_rows" -lt "$steps" ] || fail "the 2 s recording has all $steps rows: the run was too short to test --duration-s"
+  [ "$short_rows" -lt "$steps" ] || fail "the 2 s recording has all $steps rows: it did not end at its --duration-s"
   short_checked=$(mcap_check "$WORK/short")
   check_no_shm_leftovers
-  pass "best-effort record of a full-speed run: $recorded rows recorded, $missing missing (of $steps), all rows hil-sim's; $checked; --duration-s 2: $short_rows rows, valid MCAP; --barrier refused"
+  pass "best-effort record of a run paced to real time: $recorded rows recorded, $missing missing (of $steps), all rows hil-sim's; $checked; --duration-s 2: $short_rows rows, valid MCAP; --barrier refused"
   ;;
 
 badinput)
-  domain=212
+  lease_domain 210 220
+  domain=$DOMAIN
   # A non-empty folder without --force: exit 2, names it, leaves it as it was.
   mkdir -p "$WORK/full" && echo keep >"$WORK/full/notes.txt"
   mon record --out "$WORK/full" --wait-s 1 >"$WORK/full.out" 2>&1
@@ -143,7 +153,8 @@ memory)
   # 5 s and 15 s of Example 9 at 1 kHz in the barrier: the MCAP grows by about 11 MB; a recorder
   # that kept it in memory would grow as much, the bound allows 4 MB (one 1 MiB chunk, allocator).
   for d in 5 15; do
-    domain=$((212 + d / 5))  # 213, 215
+    lease_domain 210 220  # one domain per run (the first one's lease is kept)
+    domain=$DOMAIN
     short_scenario "$WORK/s$d.toml" "$d"
     start run$d "$HIL_BIN/hil-run" "$WORK/s$d.toml" --out "$WORK/run$d" --no-figures --quiet \
       --domain "$domain" --expect monitor

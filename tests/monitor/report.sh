@@ -11,17 +11,33 @@ window=(--set run.duration_s=$DUR --set run.eval_start_s=1 --set run.eval_end_s=
 ex9="$SCENARIOS/example9-deadzone.toml"
 started=$(now_ns)
 
-# Scheme 1, distributed, paced to real time so that it can be reported on while it runs.
+# Scheme 1, distributed, paced to real time. Reported on while it runs: it is paused mid-way
+# (SIGUSR1 to hil-run, forwarded to the clock; a pause changes nothing but wall time,
+# tests/distributed/pause.sh), so the report sees a live folder however fast the loop is, and a
+# known number of rows: the clock pauses after step K, and rows 0..K are written.
 start launcher "$HIL_BIN/hil-run" "$ex9" --out "$WORK/dds" --no-figures --quiet --rtf 1 "${window[@]}"
 launcher=$LAST_PID
 wait_until 60 rows_at_least "$WORK/dds/timeseries.csv" 300 ||
   fail "the run did not start: $(tail -n 20 "$WORK/launcher.out")"
+kill -USR1 "$launcher"
+paused_step() { sed -nE 's/.*paused at step ([0-9]+).*/\1/p' "$WORK/dds/clock.log" | head -1; }
+have_paused() { [ -n "$(paused_step)" ]; }
+wait_until 30 have_paused || fail "the clock did not pause: $(tail -n 5 "$WORK/dds/clock.log")"
+paused_rows=$(( $(paused_step) + 1 ))
+rows_are() { [ "$(rows "$1")" -eq "$2" ]; }
+wait_until 30 rows_are "$WORK/dds/timeseries.csv" "$paused_rows" ||
+  fail "paused after step $((paused_rows - 1)), but timeseries.csv has $(rows "$WORK/dds/timeseries.csv") rows, not $paused_rows"
 timeout 60 "$HIL_BIN/hil-monitor" report "$WORK/dds" --out "$WORK/live.html" >"$WORK/live.out" 2>"$WORK/live.err" ||
   fail "report of the live run: exit $? ($(cat "$WORK/live.err"))"
-alive "$launcher" || fail "the run ended before the live report: raise its duration"
+alive "$launcher" || fail "the paused run ended before the live report: $(tail -n 20 "$WORK/launcher.out")"
 [ "$(grep -c '<svg' "$WORK/live.html")" -eq 4 ] || fail "live report: not 4 figures"
+# The runs table: rows read and time range (0 – t of the last row) of the live folder.
 live_rows=$(sed -nE 's|.*<td class="num">([0-9]+)</td><td class="num">0 – .*|\1|p' "$WORK/live.html" | head -1)
-log "live report: $live_rows rows; $(tr '\n' ' ' <"$WORK/live.err")"
+[ "$live_rows" = "$paused_rows" ] ||
+  fail "live report: ${live_rows:-no} rows in its runs table, the paused run's folder has $paused_rows: $(tr '\n' ' ' <"$WORK/live.err")"
+[ -e "$WORK/dds/metrics.json" ] && fail "the live folder already has metrics.json: the run was not live"
+log "live report: $live_rows rows (paused after step $((paused_rows - 1))); $(tr '\n' ' ' <"$WORK/live.err")"
+kill -USR2 "$launcher"
 wait_exit "$launcher" 90
 [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/launcher.out")"
 [ "$(jqr "$WORK/dds/metrics.json" .mode)" = distributed ] || fail "hil-run: not a distributed run"
@@ -216,4 +232,4 @@ rep "$WORK/short_row" >/dev/null 2>&1
 
 check_no_orphans "$WORK/dds/metrics.json"
 check_no_shm_leftovers
-pass "hil-monitor report: 2 runs (hil-run scheme 1, hil-sim scheme 2) -> $(wc -c <"$WORK/out/report.html") bytes, 4 figures, $(tail -n 1 "$WORK/rep.out"); live report at $live_rows rows; $nbad bad inputs exit 2; $(ms_since "$started") ms"
+pass "hil-monitor report: 2 runs (hil-run scheme 1, hil-sim scheme 2) -> $(wc -c <"$WORK/out/report.html") bytes, 4 figures, $(tail -n 1 "$WORK/rep.out"); live report of the paused run at exactly its $live_rows rows; $nbad bad inputs exit 2; $(ms_since "$started") ms"

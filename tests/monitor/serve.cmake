@@ -8,10 +8,13 @@ add_test(NAME monitor.dashboard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dashboa
 set_tests_properties(monitor.dashboard PROPERTIES
   LABELS integration
   RUN_SERIAL TRUE
-  TIMEOUT 180
+  TIMEOUT 420
   ENVIRONMENT "${hil_serve_env};HIL_TEST_OUT=${CMAKE_CURRENT_BINARY_DIR}/dashboard")
+# RUN_SERIAL: its clean-up (tests/distributed/lib.sh) checks all of /dev/shm for Fast DDS files
+# and removes the unused ones, which must not meet another test's files.
 add_test(NAME monitor.dashboard_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_errors.sh)
 set_tests_properties(monitor.dashboard_errors PROPERTIES
   LABELS integration
+  RUN_SERIAL TRUE
   TIMEOUT 90
   ENVIRONMENT "${hil_serve_env}")

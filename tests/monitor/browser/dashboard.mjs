@@ -2,13 +2,16 @@
 // run is going, and checks what a person would see: the plots draw and advance, the participants
 // are RUNNING. Also checks the JSON endpoints the page uses.
 //   node dashboard.mjs --url http://127.0.0.1:PORT/ | --url-file FILE  --out DIR --expect clock,...
-//                      [--ready FILE] [--profile DIR] [--scenario NAME] [--gap-s 2] [--wait-s 30]
+//                      [--ready FILE] [--profile DIR] [--scenario NAME] [--wait-s 30]
 //                      [--figure PATH] [--figure-at-t S]
 // --ready FILE: written once the browser is up (the caller starts the run then); --url-file FILE:
 // where the URL will be written once the server listens.
 // --profile DIR: Chromium's user data folder, fresh (default: a new temporary folder).
-// Writes DIR/dashboard-1.png and DIR/dashboard-2.png (and, with --figure, PATH: the second one).
-// Exit 0 and a "PASS" line, or 1 and "FAIL: why". Every wait is bounded.
+// Writes DIR/dashboard-1.png and DIR/dashboard-2.png (and, with --figure, PATH: the second one):
+// the second once the page has moved on from the first (a newer step, a redraw, new pixels in every
+// plot), however long the loop takes for that, up to --wait-s.
+// Exit 0 and a "PASS" line, or 1 and "FAIL: why". Every wait is for a condition, bounded by
+// --wait-s; none is a fixed pause standing in for one.
 import { chromium } from 'playwright-core';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, copyFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -22,7 +25,6 @@ const args = Object.fromEntries(
 let url = args.url;
 const out = args.out;
 const expect = (args.expect || '').split(',').filter(Boolean);
-const gapS = Number(args['gap-s'] || 2);
 const waitS = Number(args['wait-s'] || 30);
 const figureAtT = Number(args['figure-at-t'] || 0);
 if ((!url && !args['url-file']) || !out) {
@@ -142,14 +144,24 @@ for (const c of ['seq', 'step', 't_s', 'gamma_rad', 'gamma_d_rad', 'e_rad', 'u_r
   if (!columns.includes(c)) await fail(`/api/series: no column ${c} (has ${columns})`);
 }
 if (!first.reset) await fail('/api/series with epoch 0 must be a reset');
-await sleep(500);
-const more = await getJson(`/api/series?since=${first.next}&epoch=${first.epoch}`);
-if (more.reset || more.from !== first.next) {
-  await fail(`/api/series?since=${first.next}: expected only new points, got from ${more.from} reset ${more.reset}`);
-}
-if (more.count === 0 || more.columns.step[0] <= first.columns.step[first.count - 1]) {
-  await fail(`/api/series: ${more.count} points in 0.5 s, or not newer than the ones before`);
-}
+// The points after first.next: asked for until there are some (the loop may be slow), and each
+// answer must hold only newer points (never a reset, never an older one).
+const newer = (s) => {
+  if (s.reset || s.from !== first.next) {
+    return `expected only new points, got from ${s.from} reset ${s.reset}`;
+  }
+  if (s.count > 0 && !(s.columns.step[0] > first.columns.step[first.count - 1])) {
+    return `point of step ${s.columns.step[0]} not newer than step ${first.columns.step[first.count - 1]}`;
+  }
+  return null;
+};
+let lastSeries = null;
+const more = await waitFor(`points after ${first.next} in /api/series`, waitS, async () => {
+  lastSeries = await getJson(`/api/series?since=${first.next}&epoch=${first.epoch}`);
+  const wrong = newer(lastSeries);
+  if (wrong) await fail(`/api/series?since=${first.next}: ${wrong}`);
+  return lastSeries.count > 0 ? lastSeries : null;
+}, async () => JSON.stringify({ from: lastSeries?.from, count: lastSeries?.count, reset: lastSeries?.reset }));
 const status = await getJson('/api/status');
 for (const key of ['server', 'run', 'loop', 'participants', 'clock_overruns', 'metrics']) {
   if (!(key in status)) await fail(`/api/status: no key ${key}`);
@@ -159,7 +171,7 @@ if (args.scenario && (!status.run || status.run.scenario !== args.scenario)) {
 }
 const notFound = await fetch(origin + '/no/such', { signal: AbortSignal.timeout(5000) });
 if (notFound.status !== 404) await fail(`/no/such: HTTP ${notFound.status}, expected 404`);
-log(`endpoints: ${first.count} points, then ${more.count} new in 0.5 s; ${status.participants.length} participants`);
+log(`endpoints: ${first.count} points, then ${more.count} newer ones; ${status.participants.length} participants`);
 
 // Read-only: assigning to the view must not change it.
 const readOnly = await page.evaluate(() => {
@@ -174,15 +186,33 @@ const plotIds = (await state()).plots.map((p) => p.id);
 const canvasPixels = () => page.evaluate((ids) => Object.fromEntries(ids.map((id) => [id,
   Array.from(document.querySelectorAll(`#plot-${id} canvas`)).map((c) => c.toDataURL()).join('|')])),
 plotIds);
+// The screenshot first, then what the page holds: the state and pixels read are those of the
+// picture or newer, so a page that moved on from the first snapshot's also moved on from its picture.
 async function snapshot(n) {
+  await page.screenshot({ path: join(out, `dashboard-${n}.png`), timeout: 20000 });
   const s = await state();
   const canvases = await canvasPixels();
-  await page.screenshot({ path: join(out, `dashboard-${n}.png`), timeout: 20000 });
   const table = await page.locator('#participants tbody').innerText({ timeout: 10000 });
   return { s, canvases, table };
 }
 const a = await snapshot(1);
-await sleep(gapS * 1000);
+// The second picture once the page has moved on from the first: a newer step, a redraw, and new
+// pixels in every plot (a condition, however fast the loop is; not a fixed pause).
+const t1 = Date.now();
+await waitFor('the page to move on from the first screenshot (newer step, redraw, every plot new)',
+  waitS, async () => {
+    const s = await state();
+    if (!(s.lastStep > a.s.lastStep && s.updates > a.s.updates)) return false;
+    const canvases = await canvasPixels();
+    return plotIds.every((id) => canvases[id] !== a.canvases[id]);
+  }, async () => {
+    const s = await state();
+    const canvases = await canvasPixels();
+    const same = plotIds.filter((id) => canvases[id] === a.canvases[id]);
+    return `lastStep ${a.s.lastStep} -> ${s.lastStep}, updates ${a.s.updates} -> ${s.updates}, ` +
+      `plots unchanged: ${same}`;
+  });
+const gapS = (Date.now() - t1) / 1000;
 const b = await snapshot(2);
 
 if (!(b.s.lastStep > a.s.lastStep)) await fail(`lastStep did not grow: ${a.s.lastStep} -> ${b.s.lastStep}`);
@@ -190,7 +220,7 @@ if (!(b.s.updates > a.s.updates)) await fail(`no redraw: updates ${a.s.updates} 
 const unchanged = plotIds.filter((id) => a.canvases[id] === b.canvases[id]);
 const blank = plotIds.filter((id) => a.canvases[id].length < 1000);
 if (blank.length > 0) await fail(`plots without a canvas or with an empty one: ${blank}`);
-if (unchanged.length > 0) await fail(`plots whose pixels did not change in ${gapS} s: ${unchanged}`);
+if (unchanged.length > 0) await fail(`plots whose pixels did not change: ${unchanged}`);
 for (const name of expect) {
   const line = b.table.split('\n').find((l) => l.split(/\s+/)[0] === name);
   if (!line || !/\bRUNNING\b/.test(line)) {
@@ -202,6 +232,6 @@ if (problems.length > 0) await fail(problems.join('; '));
 if (args.figure) copyFileSync(join(out, 'dashboard-2.png'), args.figure);
 await context.close();
 rmSync(userDataDir, { recursive: true, force: true });
-console.log(`PASS: dashboard: lastStep ${a.s.lastStep} -> ${b.s.lastStep} in ${gapS} s, ` +
+console.log(`PASS: dashboard: lastStep ${a.s.lastStep} -> ${b.s.lastStep} (moved on in ${gapS.toFixed(1)} s), ` +
   `updates ${a.s.updates} -> ${b.s.updates}, ${b.s.points} points, ${plotIds.length} plots redrawn, ` +
   `participants RUNNING: ${expect.join(' ')}`);
