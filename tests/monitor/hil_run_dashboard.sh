@@ -5,9 +5,10 @@
 # monitor joining first made runs lose step 0). During each run the dashboard answers /api/status
 # with the run's plant; at the end hil-run stops it (after its linger). A dashboard port in use stops
 # hil-run before anything else is started (exit 1, naming the port).
-# Nothing depends on the loop's speed: each run is paused (SIGUSR1 to hil-clock) before it starts
-# stepping, held until the dashboard has listed the plant, then resumed (SIGUSR2) to run at full
-# speed; a pause changes nothing but wall time (tests/distributed/pause.sh).
+# Nothing depends on the loop's speed: the controller is external (hil-run --external controller),
+# so the clock cannot start the loop until the test starts it, which it does once the dashboard has
+# listed the plant (waiting for the controller, it publishes its status); then the run goes at full
+# speed.
 source "$(dirname "$0")/../distributed/lib.sh"
 source "$(dirname "$0")/lease.sh"
 lease_domain 200 209
@@ -23,25 +24,11 @@ dashboard_url() { sed -nE 's#.*dashboard: (http://127\.0\.0\.1:[0-9]+/) \(hil-mo
 dashboard_pid() { sed -nE 's#.*dashboard: http://.* \(hil-monitor serve, pid ([0-9]+)\)$#\1#p' "$1" | head -1; }
 have_url() { [ -n "$(dashboard_url "$1")" ]; }
 has_participant() { status_json "$1" | jq -e '[.participants[].name] | index("plant") != null' >/dev/null 2>&1; }
-clock_pid() { sed -nE 's/.*started clock \(pid ([0-9]+)\).*/\1/p' "$1/hil-run.log" | head -1; }
-have_clock() { [ -n "$(clock_pid "$1")" ]; }
-# The clock catches SIGUSR1 (SigCgt bit 9 in /proc/PID/status): sent before, it would kill it. It
-# installs its handler before it creates its participant, so a pause sent at once is pending before
-# the loop can start, and takes effect as the clock starts stepping, at any speed of the loop. (Sent
-# through hil-run once clock.log showed the clock up, it came at step 2044 of 3000: the clock's log
-# reached the file about a second late, and a faster loop would have finished first.)
-catches_usr1() {
-  local mask
-  mask=$(awk '/^SigCgt:/ { print $2 }' "/proc/$1/status" 2>/dev/null)
-  [ -n "$mask" ] && (( (16#$mask >> 9) & 1 ))
-}
-paused() { grep -q 'paused at step' "$1/clock.log" 2>/dev/null; }
-
-seen="" held=""
+seen=""
 for i in 1 2 3; do
   run="$WORK/run$i"
   start "run$i" "$HIL_BIN/hil-run" "$WORK/short.toml" --out "$run" --no-figures --quiet \
-    --domain "$domain" --dashboard --dashboard-linger-s 0.5
+    --domain "$domain" --dashboard --dashboard-linger-s 0.5 --external controller --wait-timeout-s 60
   pid=$LAST_PID
   wait_until 30 have_url "$run/hil-run.log" ||
     fail "run $i: no dashboard address in hil-run.log: $(tail -n 5 "$run/hil-run.log" 2>&1)"
@@ -50,26 +37,26 @@ for i in 1 2 3; do
   [[ $dash_pid =~ ^[0-9]+$ ]] || fail "run $i: no dashboard pid in hil-run.log: $(grep dashboard "$run/hil-run.log")"
   grep -qa 'hil-monitor' "/proc/$dash_pid/cmdline" 2>/dev/null ||
     fail "run $i: pid $dash_pid from hil-run.log is not a running hil-monitor"
-  wait_until 30 have_clock "$run" || fail "run $i: the clock did not start: $(tail -n 5 "$run/hil-run.log")"
-  clock=$(clock_pid "$run")
-  wait_until 30 catches_usr1 "$clock" || fail "run $i: the clock (pid $clock) never caught SIGUSR1"
-  kill -USR1 "$clock"
-  wait_until 60 paused "$run" || fail "run $i: the clock did not pause: $(tail -n 5 "$run/clock.log")"
-  paused_at=$(sed -nE 's/.*paused at step ([0-9]+).*/\1/p' "$run/clock.log" | head -1)
-  # Held before its first steps: the dashboard must list the plant while the run is on.
+  # The loop cannot start without the controller: the dashboard must list the plant meanwhile.
   wait_until 30 has_participant "$url" || fail "run $i: ${url}api/status never listed the plant: $(status_json "$url")"
   alive "$dash_pid" || fail "run $i: the dashboard (pid $dash_pid) is not running during the run"
-  kill -USR2 "$clock"
+  [ "$(rows "$run/timeseries.csv")" -eq 0 ] || fail "run $i: steps ran without the controller"
+  # The command hil-run prints for the external controller.
+  start "controller$i" "$HIL_BIN/hil-controller" --scenario "$run/scenario.toml" --domain "$domain" \
+    --transport loopback
+  controller=$LAST_PID
+  grep -q "the controller is external: start it yourself" "$WORK/run$i.out" ||
+    fail "run $i: hil-run did not print the external controller's command: $(cat "$WORK/run$i.out")"
   wait_exit "$pid" 90
   [ "$EXIT_STATUS" -eq 0 ] || fail "run $i: hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/run$i.out")"
-  grep -q 'resumed at step' "$run/clock.log" || fail "run $i: the clock did not log the resume"
+  wait_exit "$controller" 30
+  [ "$EXIT_STATUS" -eq 0 ] || fail "run $i: the controller exit $EXIT_STATUS: $(tail -n 20 "$WORK/controller$i.out")"
   cmp -s "$WORK/sim/timeseries.csv" "$run/timeseries.csv" ||
     fail "run $i: timeseries.csv differs from hil-sim's ($(rows "$run/timeseries.csv") rows)"
   grep -q 'the dashboard stays up for 0.5 s' "$run/hil-run.log" ||
     fail "run $i: hil-run did not keep the dashboard for its linger: $(tail -n 5 "$run/hil-run.log")"
   alive "$dash_pid" && fail "run $i: the dashboard (pid $dash_pid) is still running after hil-run exited"
   seen="$seen $url"
-  held="$held $paused_at"
 done
 
 # A port in use: a server of our own holds it.
@@ -88,4 +75,4 @@ grep -q "the dashboard did not start" "$WORK/busy.out" && grep -q "port $port is
 kill -TERM "$holder"
 wait_exit "$holder" 10
 check_no_shm_leftovers
-pass "3 runs with --dashboard (started before the nodes), each held (paused at steps$held) until the dashboard listed the plant, then at full speed, equal hil-sim's; dashboards at$seen answered and were stopped after their linger; a port in use stops hil-run before it starts anything"
+pass "3 runs with --dashboard (started before the nodes), each held (the controller started by the test) until the dashboard listed the plant, then at full speed, equal hil-sim's; dashboards at$seen answered and were stopped after their linger; a port in use stops hil-run before it starts anything"
