@@ -741,7 +741,13 @@ int main(int argc, char** argv) {
     }
     if (!any_running && children_done_ns == 0) children_done_ns = now;
     // Pause / resume: forwarded to the clock; paused time does not count against the deadline.
-    if (const int request = g_pause_request.exchange(0); request != 0 && !children.empty()) {
+    // Forwarded only once the clock publishes its status: before that it may not have installed
+    // its handlers yet (SIGUSR1's default action would kill it), and between fork and exec the
+    // signal would meet this process's handler in the child and be lost. Until then it waits.
+    const bool clock_up = recorder && g_pause_request.load() != 0 &&
+                          recorder->peers().count(common::names::kClock) != 0;
+    if (const int request = clock_up ? g_pause_request.exchange(0) : 0;
+        request != 0 && !children.empty()) {
       const launcher::Child& clock = children.front();
       if (clock.running) {
         ::kill(clock.pid, request > 0 ? SIGUSR1 : SIGUSR2);
