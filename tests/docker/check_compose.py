@@ -17,6 +17,16 @@ import subprocess
 import sys
 
 SKIP = 77
+
+
+def skip(message):
+    """A missing prerequisite skips on a developer's machine; under CI (CI=true, where
+    scripts/install-deps.sh installed everything) it is a failure: a skip there hides a test."""
+    if os.environ.get("CI") == "true":
+        print(f"FAIL (CI=true, no skip): {message}")
+        sys.exit(1)
+    print(f"SKIP: {message}")
+    sys.exit(SKIP)
 EXPECTED_SERVICES = {"discovery", "clock", "plant", "actuator", "controller"}
 NODES = {"plant": "hil-plant", "actuator": "hil-actuator", "controller": "hil-controller"}
 LINGER = "hil-linger"
@@ -44,8 +54,7 @@ def single(command, name, service):
 def compose_config(compose_file):
     compose = shutil.which("docker-compose")
     if compose is None:
-        print("SKIP: docker-compose not installed (Debian package docker-compose)")
-        sys.exit(SKIP)
+        skip("docker-compose not installed (Debian package docker-compose)")
     env = {k: v for k, v in os.environ.items() if not k.startswith("HIL_")}  # the defaults
     quiet = subprocess.run([compose, "-f", compose_file, "config", "-q"], env=env,
                            capture_output=True, text=True, timeout=60)
@@ -217,8 +226,7 @@ def check_flags(config, bin_dir):
                 path = os.path.join(bin_dir, exe)
                 argv = [path, "--help"] if os.access(path, os.X_OK) else None
             if argv is None:
-                print(f"SKIP: {exe} not found (build the project; fastdds: package fastdds-tools)")
-                sys.exit(SKIP)
+                skip(f"{exe} not found (build the project; fastdds: package fastdds-tools)")
             result = subprocess.run(argv, capture_output=True, text=True, timeout=30)
             help_cache[exe] = result.stdout + result.stderr
         return help_cache[exe]
