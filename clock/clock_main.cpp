@@ -215,7 +215,10 @@ class ClockMaster {
     const std::string host = s.host().to_string();
     const bool other_process = peer.pid != 0 && (peer.pid != s.pid() || peer.host != host);
     if (other_process && peer.run_id == run_id_) {
-      if (s.run_id() == run_id_ && duplicate_.empty()) {
+      // Of this run, or about to take it: a process that has accepted no configuration yet (run
+      // id 0, STARTING) takes this one, the durable RunConfig, as soon as it reads it.
+      if ((s.run_id() == run_id_ || (s.run_id() == 0 && s.state() == hil::STATE_STARTING)) &&
+          duplicate_.empty()) {
         duplicate_ = "two participants named " + name + " in this run: pid " +
                      std::to_string(peer.pid) + " on " + peer.host + " and pid " +
                      std::to_string(s.pid()) + " on " + host + " (stop one of them)";
