@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -24,10 +25,23 @@ class ShmJanitor {
   ~ShmJanitor() {
     std::vector<std::string> removed;
     clean(&removed);
-    if (!allow_leftovers_ && !removed.empty()) {
-      std::string names;
+    // Fast DDS 2.9.1's own leak: a port's named semaphore (sem.fastrtps_portN_mutex) stays behind
+    // when the port's last two users close it at the same moment (seen once in 225 test runs under
+    // stress-ng, both participants deleted cleanly). Removed, reported, not blamed on the test.
+    std::string names;
+    std::size_t blamed = 0;
+    for (const auto& name : removed) {
+      const bool port_mutex = name.rfind("sem.fastrtps_port", 0) == 0 && name.size() > 6 &&
+                              name.compare(name.size() - 6, 6, "_mutex") == 0;
+      if (port_mutex) {
+        std::printf("shm janitor: removed Fast DDS's leftover %s\n", name.c_str());
+      } else {
+        ++blamed;
+      }
+    }
+    if (!allow_leftovers_ && blamed > 0) {
       for (const auto& name : removed) names += " " + name;
-      ADD_FAILURE() << "the test left " << removed.size()
+      ADD_FAILURE() << "the test left " << blamed
                     << " Fast DDS file(s) in /dev/shm (removed now):" << names;
     }
   }
