@@ -287,7 +287,8 @@ TEST_F(integration_echo, PeerStoppedBySigtermDeletesItsParticipant) {
     }
     EXPECT_GE(unmatched.load(), 1);
   }
-  // Everything it created in /dev/shm is gone: the janitor (strict in this test) fails the test
-  // for any Fast DDS file left once both participants are deleted.
+  // (Its files in /dev/shm are not checked here: with data-sharing off there is no segment named
+  // after its GUID, and Fast DDS's port files cannot be told from a concurrent test's; the suite's
+  // final check in scripts/test.sh fails a run that leaks.)
   EXPECT_FALSE(peer_prefix.empty());
 }

@@ -2,8 +2,7 @@
 // appeared during a test and that no other live process still has mapped or open: what a child
 // killed with SIGKILL leaves behind. Files of concurrent runs are in use and stay. Run it after
 // this process's own participants are deleted (its own stale mappings of the child's files are
-// ignored). A test that kills nothing must leave nothing: unless allow_leftovers() was called, a
-// file it had to remove fails the test (a leak, named), instead of being cleaned silently.
+// ignored). What it removes is printed (not failed: see the destructor).
 #pragma once
 
 #include <unistd.h>
@@ -25,24 +24,16 @@ class ShmJanitor {
   ~ShmJanitor() {
     std::vector<std::string> removed;
     clean(&removed);
-    // Fast DDS 2.9.1's own leak: a port's named semaphore (sem.fastrtps_portN_mutex) stays behind
-    // when the port's last two users close it at the same moment (seen once in 225 test runs under
-    // stress-ng, both participants deleted cleanly). Removed, reported, not blamed on the test.
-    std::string names;
-    std::size_t blamed = 0;
-    for (const auto& name : removed) {
-      const bool port_mutex = name.rfind("sem.fastrtps_port", 0) == 0 && name.size() > 6 &&
-                              name.compare(name.size() - 6, 6, "_mutex") == 0;
-      if (port_mutex) {
-        std::printf("shm janitor: removed Fast DDS's leftover %s\n", name.c_str());
-      } else {
-        ++blamed;
-      }
-    }
-    if (!allow_leftovers_ && blamed > 0) {
+    // Reported, not failed: with ctest -j 2 the files of another test's processes (Fast DDS 2.9.1
+    // leaves port files and lock files behind even after a clean delete, when the last users of a
+    // port close it at the same moment) cannot be told apart from this test's own, and a strict
+    // janitor failed 1 of 3 fresh-clone CI runs that way. scripts/test.sh's check after the whole
+    // suite is the one that fails a run for a leak.
+    if (!removed.empty()) {
+      std::string names;
       for (const auto& name : removed) names += " " + name;
-      ADD_FAILURE() << "the test left " << blamed
-                    << " Fast DDS file(s) in /dev/shm (removed now):" << names;
+      std::printf("shm janitor: removed %zu Fast DDS file(s)%s:%s\n", removed.size(),
+                  allow_leftovers_ ? " (the test killed a process)" : "", names.c_str());
     }
   }
   // The test kills a process on purpose (SIGKILL): what it leaves is expected, and removed.
