@@ -1,4 +1,4 @@
-// A run's outputs (DESIGN "A run"): the folder every run writes, in-process or distributed.
+// A run's outputs (docs/metrics.md): the folder every run writes, in-process or distributed.
 //   scenario.toml    the canonical scenario as run
 //   timeseries.csv   one row per step (StepRecord), numbers in shortest round-trip form
 //   metrics.json     documented keys (docs/metrics.md)

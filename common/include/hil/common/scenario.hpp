@@ -28,7 +28,7 @@
 
 namespace hil::common {
 
-// How the run is stepped: all times are integer nanoseconds on the wire (DESIGN: t_k = k * dt).
+// How the run is stepped: all times are integer nanoseconds on the wire (docs/conventions.md: t_k = k * dt).
 struct RunSettings {
   double dt_s = 0.001;        // step length
   double duration_s = 20.0;   // simulated time; steps = round(duration / dt)

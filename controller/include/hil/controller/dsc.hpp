@@ -49,7 +49,7 @@ struct DscParams {
   /// unknown delta_i*; read as delta_hat_i(0) = 0, like the weights W_hat_i(0) = 0.
   double delta_hat_initial = 0.0;
   /// f5 in (15), 1/s: (15) divides by it, so the law needs a nominal value. 0.594 1/s is the
-  /// substitute transport aircraft at 70 m/s (PAPER-NOTES); the scenario loader sets it from the
+  /// substitute transport aircraft at 70 m/s (docs/plant.md); the scenario loader sets it from the
   /// aircraft data.
   double f5_nominal_per_s = 0.594;
   /// Scheme 2 only: the control effectiveness f3 assumed known, 1/s^2 per rad, with delta = u
