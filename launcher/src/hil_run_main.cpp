@@ -678,7 +678,7 @@ int main(int argc, char** argv) {
                                                     recorder_log, timing);
     recorder = std::make_unique<launcher::Recorder>(*runtime, scenario, run_dir);
     recorder_thread = std::thread([&] {
-      recorder_status = recorder->run(timing.match_timeout, recorder_error);
+      recorder_status = recorder->run(recorder_error);
       recorder_done.store(true);
     });
   } catch (const std::exception& e) {

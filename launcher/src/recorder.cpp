@@ -327,7 +327,7 @@ void Recorder::close() {
   }
 }
 
-int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
+int Recorder::run(std::string& error) {
   try {
     if (runtime_.run_id() == 0) runtime_.accept_run_config();  // else the caller accepted it
     std::lock_guard<std::mutex> lock(mutex_);
@@ -354,7 +354,6 @@ int Recorder::run(std::chrono::milliseconds match_timeout, std::string& error) {
   // READY only once the writers of all three topics are matched: a reliable volatile writer does
   // not deliver to a reader it has not matched yet. The wait lasts as long as the clock's (its
   // TICK_STOP ends it), bounded by the runtime's match timeout.
-  (void)match_timeout;
   runtime_.set_peer_check([this]() -> std::string {
     std::string missing;
     auto add = [&](const char* who, const char* topic, std::size_t matched) {

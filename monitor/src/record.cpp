@@ -539,7 +539,7 @@ int run_record(const common::NodeOptions& cli, const RecordOptions& ro) {
   std::thread worker;
   if (error.empty()) {
     worker = std::thread([&] {
-      status = recorder->run(timing.match_timeout, error);
+      status = recorder->run(error);
       done.store(true);
     });
     // The main thread: --duration-s, and the time series flushed once a second so the file grows

@@ -192,7 +192,6 @@ class NodeRuntime {
 
   // Real-time timing, published in the status (TimingSummary fields). ack() adds compute_ns.
   void record_state_to_delta(std::int64_t ns) { state_to_delta_.add(ns); }
-  void record_input_age(std::int64_t ns) { input_age_.add(ns); }
 
   // A free-running rig's loop: once the run has started (tick 0), calls `period(n)` at the wall-
   // clock deadlines t0 + n dt (CLOCK_MONOTONIC, absolute: no drift) on a thread of its own, until

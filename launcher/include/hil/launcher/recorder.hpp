@@ -87,10 +87,11 @@ class Recorder {
   Recorder& operator=(const Recorder&) = delete;
 
   // The participant's whole life: accept the run configuration (unless the runtime accepted one
-  // already), wait (bounded) for the writers of the three topics, READY, record, until the run
+  // already), wait for the writers of the three topics (NodeRuntime::wait_for_peers: as long as
+  // the clock waits, bounded by the runtime's match timeout), READY, record, until the run
   // ends. Returns the runtime's exit status (0 finished, 1 failed, 2 refused, 130 interrupted);
   // `error` says why when not 0.
-  int run(std::chrono::milliseconds match_timeout, std::string& error);
+  int run(std::string& error);
 
   // Writes every step that became complete (RecorderOptions::step_ready changed).
   void poll();
