@@ -103,9 +103,11 @@ class ClockMaster {
     }
     peers_.resize(options.required.size());
     last_acked_.assign(options.required.size(), -1);
-    overruns_.assign(options.required.size(), 0);
-    overrun_streak_.assign(options.required.size(), 0);
-    streak_start_.assign(options.required.size(), 0);
+    ack_arrivals_.assign(options.required.size(), std::vector<AckArrival>(kAckHistory));
+    // One more slot than participants: the clock's own, for a tick it published late.
+    overruns_.assign(options.required.size() + 1, 0);
+    overrun_streak_.assign(options.required.size() + 1, 0);
+    streak_start_.assign(options.required.size() + 1, 0);
     chain_ = causal_chain();
 
     config_writer_ = p.make_writer<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
@@ -236,6 +238,9 @@ class ClockMaster {
   }
 
   void on_ack(const hil::StepAck& a, const hdds::SampleInfo& info) {
+    // Stamped before the lock: the ticker holds it while it publishes, and a publish can block
+    // (a write to a stalled peer's shared-memory port), so the arrival time is taken here.
+    const std::int64_t arrived_ns = monotonic_ns();
     if (a.stamp().run_id() != run_id_) {
       log_->warn("rejected {} sample from writer {}: run {}, expected {}", topics::kAck,
                  hdds::writer_guid(info), a.stamp().run_id(), run_id_);
@@ -245,7 +250,7 @@ class ClockMaster {
     if (it == index_.end()) return;
     std::lock_guard<std::mutex> lock(step_mutex_);
     if (realtime_) {
-      on_realtime_ack_locked(it->second, a, info);
+      on_realtime_ack_locked(it->second, a, info, arrived_ns);
       return;
     }
     if (finished_ || a.stamp().step() != current_step_) {
@@ -278,8 +283,8 @@ class ClockMaster {
 
   // Real time: acks of several steps may be outstanding (the chain slips behind the ticks after an
   // overrun and catches up); each participant's acks come in step order.
-  void on_realtime_ack_locked(std::size_t who, const hil::StepAck& a,
-                              const hdds::SampleInfo& info) {
+  void on_realtime_ack_locked(std::size_t who, const hil::StepAck& a, const hdds::SampleInfo& info,
+                              std::int64_t arrived_ns) {
     const auto step = static_cast<std::int64_t>(a.stamp().step());
     if (finished_) return;
     if (step <= last_acked_[who] || step >= static_cast<std::int64_t>(steps_)) {
@@ -293,6 +298,7 @@ class ClockMaster {
       return;
     }
     last_acked_[who] = step;
+    ack_arrivals_[who][static_cast<std::size_t>(step) % kAckHistory] = {step, arrived_ns};
     const std::int64_t done = completed_step_locked();
     if (done > completed_) {
       completed_ = done;
@@ -336,12 +342,18 @@ class ClockMaster {
   void end_streak_locked(std::size_t i, std::uint64_t step) {
     if (overrun_streak_[i] >= 10) {
       log_->warn("overrun streak: {} held the chain for {} consecutive ticks ({}..{})",
-                 options_.required[i], overrun_streak_[i], streak_start_[i], step - 1);
+                 slot_name(i), overrun_streak_[i], streak_start_[i], step - 1);
     }
     overrun_streak_[i] = 0;
   }
 
-  // Who holds the earliest unfinished part of the steps: the participant charged with an overrun.
+  // The name an overrun slot is charged to: a participant, or the clock (the last slot).
+  const std::string& slot_name(std::size_t slot) const {
+    static const std::string clock_name = names::kClock;
+    return slot < options_.required.size() ? options_.required[slot] : clock_name;
+  }
+
+  // Who holds the earliest unfinished part of the steps now (ties: the earliest in the chain).
   std::size_t blocking_participant_locked() const {
     std::size_t best = chain_.front();
     for (const std::size_t who : chain_) {
@@ -350,17 +362,50 @@ class ClockMaster {
     return best;
   }
 
-  // Tick `step` is due: step - 1 must be finished, else the participant holding it overran.
-  // With step_mutex_ held. Returns false if a hard overrun aborts the run.
-  bool check_overrun_locked(std::uint64_t step) {
+  // The last step participant `who` had finished by `deadline_ns` (-1: none), from the arrival
+  // times of its acknowledgements. Steps older than the history count as finished in time.
+  std::int64_t finished_by_locked(std::size_t who, std::int64_t deadline_ns) const {
+    const std::int64_t last = last_acked_[who];
+    const std::int64_t oldest = std::max<std::int64_t>(-1, last - kHistorySteps);
+    for (std::int64_t s = last; s > oldest; --s) {
+      const AckArrival& a = ack_arrivals_[who][static_cast<std::size_t>(s) % kAckHistory];
+      if (a.step == s && a.arrived_ns <= deadline_ns) return s;
+    }
+    return oldest;
+  }
+
+  // Tick `step` is due at `deadline_ns`: step - 1 must have been finished by then, else the
+  // participant holding the earliest unfinished part of the steps at the deadline overran (ties:
+  // the earliest in the causal chain); or the clock did, if it published that step's tick more
+  // than a period late (the chain could not have finished it in time). Judged by when the acknowledgements arrived, not by what
+  // has arrived when the ticker gets here: the ticker itself can be late (descheduled on a loaded
+  // machine, or blocked in a write to a stalled peer's shared-memory port), and a check made
+  // late would charge whoever happens to lag in the catch-up. With step_mutex_ held. Returns
+  // false if a hard overrun aborts the run.
+  bool check_overrun_locked(std::uint64_t step, std::int64_t deadline_ns) {
     // Step 0 is not judged: its chain opens every writer's first delivery (Fast DDS opens a
     // shared-memory port on the first send), which can take milliseconds once per run.
-    if (step <= 1 || completed_ >= static_cast<std::int64_t>(step) - 1) {
+    std::size_t who = chain_.front();
+    std::int64_t held = std::numeric_limits<std::int64_t>::max();
+    if (step > 1) {
+      for (const std::size_t i : chain_) {
+        const std::int64_t finished = finished_by_locked(i, deadline_ns);
+        if (finished < held) {
+          held = finished;
+          who = i;
+        }
+      }
+    }
+    if (step <= 1 || held >= static_cast<std::int64_t>(step) - 1) {
       for (std::size_t i = 0; i < overrun_streak_.size(); ++i) end_streak_locked(i, step);
       return true;
     }
-    const std::size_t who = blocking_participant_locked();
-    const std::string& name = options_.required[who];
+    const std::int64_t unfinished = held + 1;
+    const TickRecord& tick = tick_records_[static_cast<std::size_t>(unfinished) % kAckHistory];
+    if (tick.step == unfinished && tick.published_ns - tick.due_ns > dt_ns_) {
+      who = options_.required.size();
+    }
+    const std::string& name = slot_name(who);
     {
       std::lock_guard<std::mutex> lock(timing_mutex_);
       ++overruns_[who];
@@ -441,9 +486,11 @@ class ClockMaster {
         t0 += monotonic_ns() - paused_at;
         if (stop_ticker_.load() || !abort_reason_.empty()) return;
       }
-      if (!check_overrun_locked(k)) return;
+      if (!check_overrun_locked(k, due(k))) return;
       if (k == steps_) return;  // the last step's deadline: checked, nothing more to tick
-      tick_jitter_.add(monotonic_ns() - due(k));
+      const std::int64_t published_ns = monotonic_ns();
+      tick_jitter_.add(published_ns - due(k));
+      tick_records_[k % kAckHistory] = {static_cast<std::int64_t>(k), due(k), published_ns};
       current_step_ = k;
       last_step_.store(k);
       publish_tick_locked(hil::TICK_STEP, k);
@@ -455,9 +502,10 @@ class ClockMaster {
     status.overruns(total_overruns_);
     status.tick_jitter(to_idl(tick_jitter_.stats()));
     status.overruns_by_participant().clear();
-    for (std::size_t i = 0; i < options_.required.size() && i < 8; ++i) {
+    for (std::size_t i = 0; i < overruns_.size() && i < 8; ++i) {
+      if (i == options_.required.size() && overruns_[i] == 0) break;  // the clock: only if late
       hil::OverrunCount count;
-      count.participant(options_.required[i]);
+      count.participant(slot_name(i));
       count.overruns(overruns_[i]);
       status.overruns_by_participant().push_back(count);
     }
@@ -748,8 +796,9 @@ class ClockMaster {
   std::string describe_overruns() {
     std::lock_guard<std::mutex> lock(timing_mutex_);
     std::string out;
-    for (std::size_t i = 0; i < options_.required.size(); ++i) {
-      out += (out.empty() ? "" : ", ") + options_.required[i] + " " + std::to_string(overruns_[i]);
+    for (std::size_t i = 0; i < overruns_.size(); ++i) {
+      if (i == options_.required.size() && overruns_[i] == 0) break;  // the clock: only if late
+      out += (out.empty() ? "" : ", ") + slot_name(i) + " " + std::to_string(overruns_[i]);
     }
     return out;
   }
@@ -793,6 +842,21 @@ class ClockMaster {
   std::vector<std::int64_t> last_acked_;  // per participant; -1 none (step_mutex_)
   std::int64_t completed_ = -1;           // last step finished by all (step_mutex_)
   std::vector<std::size_t> chain_;
+  // When each acknowledgement of the last kAckHistory steps arrived, per participant (step_mutex_).
+  struct AckArrival {
+    std::int64_t step = -1;
+    std::int64_t arrived_ns = 0;
+  };
+  static constexpr std::size_t kAckHistory = 4096;
+  static constexpr std::int64_t kHistorySteps = static_cast<std::int64_t>(kAckHistory);
+  std::vector<std::vector<AckArrival>> ack_arrivals_;
+  // When each of the last kAckHistory ticks was due and when the ticker published it (step_mutex_).
+  struct TickRecord {
+    std::int64_t step = -1;
+    std::int64_t due_ns = 0;
+    std::int64_t published_ns = 0;
+  };
+  std::vector<TickRecord> tick_records_ = std::vector<TickRecord>(kAckHistory);
   std::thread ticker_;
   std::atomic<bool> stop_ticker_{false};
   std::mutex timing_mutex_;  // never held while calling into the status publisher
