@@ -377,11 +377,11 @@ class ClockMaster {
   // Tick `step` is due at `deadline_ns`: step - 1 must have been finished by then, else the
   // participant holding the earliest unfinished part of the steps at the deadline overran (ties:
   // the earliest in the causal chain); or the clock did, if it published that step's tick more
-  // than a period late (the chain could not have finished it in time). Judged by when the acknowledgements arrived, not by what
-  // has arrived when the ticker gets here: the ticker itself can be late (descheduled on a loaded
-  // machine, or blocked in a write to a stalled peer's shared-memory port), and a check made
-  // late would charge whoever happens to lag in the catch-up. With step_mutex_ held. Returns
-  // false if a hard overrun aborts the run.
+  // than a period late (the chain could not have finished it in time). Judged by when the
+  // acknowledgements arrived, not by what has arrived when the ticker gets here: the ticker itself
+  // can be late (descheduled on a loaded machine, or blocked in a write to a stalled peer's
+  // shared-memory port), and a check made late would charge whoever happens to lag in the catch-up.
+  // With step_mutex_ held. Returns false if a hard overrun aborts the run.
   bool check_overrun_locked(std::uint64_t step, std::int64_t deadline_ns) {
     // Step 0 is not judged: its chain opens every writer's first delivery (Fast DDS opens a
     // shared-memory port on the first send), which can take milliseconds once per run.
