@@ -353,6 +353,9 @@ NodeRuntime::~NodeRuntime() {
   if (free_running_thread_.joinable()) free_running_thread_.join();
   status_->stop();
   status_->publish();  // the final state
+  // The listeners use status_ (a tick arriving now changes the state): no callback may run once it
+  // is gone. Seen: a refused hil-monitor record crashed when the run's tick 0 came in meanwhile.
+  participant_->close_readers();
   status_.reset();
   participant_.reset();
 }

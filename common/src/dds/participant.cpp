@@ -1,12 +1,17 @@
 // The participant factory: the only file of the project that calls create_participant.
 #include "hil/common/dds/participant.hpp"
 
+#include "hil/common/dds/domain.hpp"
+
+#include <cstdlib>
 #include <mutex>
 #include <stdexcept>
+#include <string>
 
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
 
 namespace hil::common::dds {
 
@@ -21,9 +26,17 @@ constexpr int kMaxDomainId = 232;  // the largest id whose RTPS ports stay below
 // EDPSimplePUBListener / WLPListener / PDP::assert_remote_participant_liveliness and discovery
 // stops half-way (seen here with 8..12 participants in one process). Built-in traffic therefore
 // goes through the transports; user data between participants of one process stays intraprocess.
+//
+// HIL_FASTDDS_LOG=warning (or info) lets Fast DDS's own log through (its default is errors only):
+// the shared-memory transport reports port failures and drops as warnings.
 void configure_library_once() {
   static std::once_flag once;
   std::call_once(once, [] {
+    if (const char* level = std::getenv("HIL_FASTDDS_LOG"); level != nullptr) {
+      const std::string text = level;
+      if (text == "warning") fdds::Log::SetVerbosity(fdds::Log::Warning);
+      if (text == "info") fdds::Log::SetVerbosity(fdds::Log::Info);
+    }
     eprosima::fastrtps::LibrarySettingsAttributes settings =
         eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
     settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_USER_DATA_ONLY;
@@ -38,7 +51,13 @@ Participant::Participant(const TransportOptions& transport, int domain_id, const
     throw std::runtime_error("participant '" + name + "': domain id " + std::to_string(domain_id) +
                              " is out of range 0.." + std::to_string(kMaxDomainId));
   }
-  const fdds::DomainParticipantQos qos = participant_qos(transport, name);  // throws on bad options
+  fdds::DomainParticipantQos qos = participant_qos(transport, name);  // throws on bad options
+  // With shared memory, the id is the project's, handed out in turn (domain.hpp: Fast DDS 2.9.1
+  // reusing an id at once cuts the new participant off from its predecessor's writers).
+  if (transport.profile == kLoopbackProfile && transport.shared_memory) {
+    id_lease_ = lease_participant_id(domain_id, static_cast<int>(kMaxInitialPeersRange));
+    if (id_lease_ != nullptr) qos.wire_protocol().participant_id = id_lease_->id();
+  }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   configure_library_once();
   // The participant-level listener takes discovery callbacks only (StatusMask::none(): the 2.9.1
@@ -102,24 +121,36 @@ std::string Participant::guid_prefix() const {
   return participant_ != nullptr ? guid_prefix_string(participant_->guid()) : "";
 }
 
-void Participant::destroy() noexcept {
+void Participant::close_readers() noexcept {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (participant_ == nullptr) {
-    return;
-  }
+  if (participant_ == nullptr) return;
+  delete_readers_locked();
+}
+
+// Fast DDS calls a reader's listener with the reader's mutex held, and set_listener and the
+// deletion take it: a callback in progress ends before they return.
+void Participant::delete_readers_locked() noexcept {
   for (auto& core : readers_) {
     if (auto* reader = core->detach()) {
       reader->set_listener(nullptr);
       subscriber_->delete_datareader(reader);
     }
   }
+  readers_.clear();
+}
+
+void Participant::destroy() noexcept {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (participant_ == nullptr) {
+    return;
+  }
+  delete_readers_locked();
   for (auto& core : writers_) {
     if (auto* writer = core->detach()) {
       writer->set_listener(nullptr);
       publisher_->delete_datawriter(writer);
     }
   }
-  readers_.clear();
   writers_.clear();
   if (subscriber_ != nullptr) {
     participant_->delete_subscriber(subscriber_);
@@ -137,6 +168,7 @@ void Participant::destroy() noexcept {
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   participant_ = nullptr;
+  id_lease_.reset();  // the id is free again once its ports are closed
 }
 
 fdds::Topic* Participant::topic_for(const std::string& topic, fdds::TypeSupport type,

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 namespace hil::common::dds {
 
@@ -22,5 +23,31 @@ bool try_lease_domain(int domain);
 // of 1 + (getpid() + i) % 200 that try_lease_domain() takes (before, 1 + getpid() % 200 alone, and
 // two test processes whose pids differ by 200 shared a domain). The same value on every call.
 int domain_id_for_this_process();
+
+// A participant id of `domain` on this host, held until the lease is destroyed (or the process
+// exits, SIGKILL included): why the project picks participant ids instead of Fast DDS.
+//
+// Fast DDS 2.9.1 gives a new participant the lowest free id, so an id is reused as soon as its last
+// holder is gone, and with it the shared-memory port that the id names (fastrtps_port<N>). A
+// participant that wrote to the old holder keeps the old port segment mapped; when the new holder
+// finds the port a zombie it removes the segment and creates a fresh one (fixed upstream in 2.14,
+// eProsima/Fast-DDS#4728), and the old writers go on writing into the removed segment: the new
+// participant hears nobody who knew its predecessor, although discovery (UDP) matches them. Seen
+// as a run whose controller never received the run configuration, after a monitor refused by the
+// run exited while the run's nodes were starting (1 run in 30 under load).
+//
+// The lease hands out the ids 0..kMaxInitialPeersRange-1 in turn, per domain and host: a freed id
+// comes back only after every other free one was handed out since. The turn is kept in
+// /tmp/hil-dds-domain-<domain>.participants; each id is held by an open-file-description lock on
+// one byte of that file.
+class ParticipantIdLease {
+ public:
+  virtual ~ParticipantIdLease() = default;
+  virtual int id() const = 0;
+};
+
+// The next free participant id of `domain` in turn, or nullptr when every id is held or the file
+// cannot be used (the caller then leaves the id to Fast DDS). `ids` is the number of ids.
+std::unique_ptr<ParticipantIdLease> lease_participant_id(int domain, int ids);
 
 }  // namespace hil::common::dds

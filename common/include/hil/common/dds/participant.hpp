@@ -19,6 +19,7 @@
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include "hil/common/dds/endpoint.hpp"
 
+#include "hil/common/dds/domain.hpp"
 #include "hil/common/dds/qos.hpp"
 #include "hil/common/dds/transport.hpp"
 
@@ -54,6 +55,11 @@ class Participant {
                       Reader<T, PubSubType>::hook_for(std::move(on_data), topic)));
   }
 
+  // Deletes every reader now (their listeners first), keeping the writers: once it returns, no
+  // listener callback of this participant runs or will run. For an owner whose callbacks use
+  // state it is about to destroy before the participant (its status publisher, say).
+  void close_readers() noexcept;
+
   int domain_id() const { return domain_id_; }
   const std::string& name() const { return name_; }
   const TransportOptions& transport() const { return transport_; }
@@ -75,6 +81,7 @@ class Participant {
                                                     const QosPreset& qos, WakeMode wake,
                                                     detail::ReaderCore::DataHook on_data);
   void destroy() noexcept;
+  void delete_readers_locked() noexcept;  // with mutex_ held
 
   // Remote readers as discovery announced them: reliable or not (for
   // Writer::matched_reliable_count). Discovery callbacks only: the status mask is empty, so no
@@ -95,6 +102,7 @@ class Participant {
   const int domain_id_;
   const std::string name_;
   std::mutex mutex_;
+  std::unique_ptr<ParticipantIdLease> id_lease_;  // outlives participant_ (destroy())
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
