@@ -3,7 +3,7 @@
 # In one run, inside a private network namespace:
 #   1. hil-latency --role both: one-way latency over shared memory and over UDP only (the reference)
 #   2. hil-run on a 100 s Example 9 (100 000 steps: clock, plant, actuator, controller + recorder),
-#      over shared memory and over UDP-only loopback (--no-shm): steps/s, step period, startup time
+#      over shared memory (--shm) and over UDP-only loopback (the default): steps/s, step period, startup time
 #      to step 0, peak resident memory per process (wait4 ru_maxrss, in metrics.json)
 #   3. Cyclone's ddsperf ping/pong if it is installed
 # and prints a markdown table (also written to OUT/results.md) with the step period as a multiple of
@@ -47,7 +47,7 @@ domain=$((1 + ($$ % 200)))
 
 echo "== one-way latency (hil-latency --role both, $samples samples)" >&2
 "$bin/hil-latency" --role both --samples "$samples" --domain "$domain" --log-level warn \
-  --json "$out/latency-shm.json" >&2
+  --shm --json "$out/latency-shm.json" >&2
 "$bin/hil-latency" --role both --samples "$samples" --domain "$domain" --log-level warn --no-shm \
   --json "$out/latency-udp.json" >&2
 
@@ -62,7 +62,7 @@ TOML
 runs=(shm udp)
 for path in "${runs[@]}"; do
   extra=()
-  [ "$path" = udp ] && extra=(--no-shm)
+  [ "$path" = shm ] && extra=(--shm)
   echo "== lockstep: hil-run example9-long ($duration s) over $path" >&2
   "$bin/hil-run" "$out/example9-long.toml" --out "$out/run-$path" --no-figures --quiet "${extra[@]}" \
     >"$out/run-$path.out" 2>&1 || { echo "hil-run over $path failed:" >&2; tail -n 30 "$out/run-$path.out" >&2; exit 1; }
@@ -94,7 +94,7 @@ metric() { jq -r "$2" "$out/run-$1/metrics.json"; }
     rate=$(metric "$path" .steps_per_s)
     period=$(awk "BEGIN{printf \"%.1f\", 1e6 / $rate}")
     ratio=$(awk "BEGIN{printf \"%.1f\", 1e6 / $rate / $p50}")
-    printf '| %s | %.1f / %.1f / %.1f | %.0f | %s | %s | %.3f |\n' "$([ "$path" = shm ] && echo 'shared memory + UDP' || echo 'UDP only (--no-shm)')" \
+    printf '| %s | %.1f / %.1f / %.1f | %.0f | %s | %s | %.3f |\n' "$([ "$path" = shm ] && echo 'shared memory + UDP' || echo 'UDP only (the default)')" \
       "$p50" "$(lat "$path" p90)" "$(lat "$path" p99)" "$rate" "$period" "$ratio" "$(metric "$path" .startup_s)"
   done
   echo

@@ -64,6 +64,7 @@ struct Options {
   std::string interface_address;
   std::vector<std::string> peers;
   std::string discovery_server = "127.0.0.1:11811";
+  bool shm = false;
   bool no_shm = false;
   bool dashboard = false;  // hil-monitor serve during the run (docs/monitor-dashboard.md)
   int dashboard_port = 0;  // 0: a free port
@@ -386,8 +387,11 @@ int main(int argc, char** argv) {
   app.add_option("--discovery-server", opt.discovery_server,
                  "discovery-server profile: server address host:port")
       ->capture_default_str();
+  app.add_flag("--shm", opt.shm,
+               "loopback profile: also Fast DDS's shared-memory transport, for every process "
+               "(off by default: docs/transports.md)");
   app.add_flag("--no-shm", opt.no_shm,
-               "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
+               "loopback profile: UDPv4 on 127.0.0.1 only (the default; overrides --shm)");
   app.add_flag("--dashboard", opt.dashboard,
                "serve the live dashboard (hil-monitor serve) on 127.0.0.1 during the run; its "
                "address is printed and logged");
@@ -466,7 +470,7 @@ int main(int argc, char** argv) {
   if (opt.transport == "discovery-server") {
     transport_args.insert(transport_args.end(), {"--discovery-server", opt.discovery_server});
   }
-  if (opt.no_shm) transport_args.push_back("--no-shm");
+  if (opt.shm && !opt.no_shm) transport_args.push_back("--shm");
 
   // The children: the clock first, then every node that is not external.
   std::vector<launcher::Child> children;
@@ -658,6 +662,7 @@ int main(int argc, char** argv) {
   // 2.9.1's data-sharing listener then throws "Interprocess mutex timeout when locking" from its
   // own thread, which aborts hil-run (seen in distributed.kill_actuator, with the backtrace).
   node_options.transport_extras.no_data_sharing = true;
+  node_options.transport_extras.shm = opt.shm;
   node_options.transport_extras.no_shm = opt.no_shm;
   node_options.config_timeout_s = opt.wait_timeout_s + 5.0;
   common::NodeTiming timing;
@@ -952,7 +957,8 @@ int main(int argc, char** argv) {
   m["domain_id"] = domain;
   m["run_id"] = run_id;
   m["transport"] =
-      opt.transport + (opt.transport == "loopback" ? (opt.no_shm ? " (udp)" : " (shm+udp)") : "");
+      opt.transport +
+      (opt.transport == "loopback" ? (opt.shm && !opt.no_shm ? " (shm+udp)" : " (udp)") : "");
   nlohmann::json processes = nlohmann::json::object();
   auto rejected_of = [&](const std::string& name) -> nlohmann::json {
     const auto it = peers.find(name);

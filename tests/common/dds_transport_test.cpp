@@ -71,7 +71,9 @@ std::vector<std::string> udp_local_addresses() {
 }  // namespace
 
 TEST(dds_transport, LoopbackQosHasNoMulticastAndOnlyLoopbackLocators) {
-  const auto qos = hdds::participant_qos(profile("loopback"), "t");
+  auto transport = profile("loopback");
+  transport.shared_memory = true;  // --shm: both transports
+  const auto qos = hdds::participant_qos(transport, "t");
   EXPECT_FALSE(qos.transport().use_builtin_transports);
   ASSERT_EQ(qos.transport().user_transports.size(), 2u);
   EXPECT_NE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(
@@ -95,7 +97,7 @@ TEST(dds_transport, LoopbackQosHasNoMulticastAndOnlyLoopbackLocators) {
 
 TEST(dds_transport, LoopbackWithoutSharedMemoryIsUdpOnly) {
   auto transport = profile("loopback");
-  transport.shared_memory = false;
+  EXPECT_FALSE(transport.shared_memory) << "shared memory is opt-in (--shm)";
   const auto qos = hdds::participant_qos(transport, "t");
   ASSERT_EQ(qos.transport().user_transports.size(), 1u);
   EXPECT_NE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(
@@ -198,7 +200,9 @@ TEST(dds_transport, InterfaceMustBeAnAddressOfThisMachine) {
 TEST(dds_transport, FactoryCreatesEveryProfile) {
   const int domain = hdds::domain_id_for_this_process();
   {
-    hdds::Participant p(profile("loopback"), domain, "loopback-shm");
+    auto transport = profile("loopback");
+    transport.shared_memory = true;
+    hdds::Participant p(transport, domain, "loopback-shm");
     EXPECT_NE(p.native(), nullptr);
     EXPECT_EQ(p.guid_prefix().size(), 35u);  // 12 bytes as "xx." x 12 minus the last dot
   }
@@ -228,12 +232,15 @@ TEST(dds_transport, TransportFromCommonOptions) {
   options.interface_address = "192.168.1.5";
   hdds::TransportExtras extras;
   extras.peers = {"192.168.1.6"};
-  extras.no_shm = true;
   const auto transport = hdds::transport_from(options, extras);
   EXPECT_EQ(transport.profile, "lan");
   EXPECT_EQ(transport.interface_address, "192.168.1.5");
   EXPECT_EQ(transport.peers, extras.peers);
-  EXPECT_FALSE(transport.shared_memory);
+  EXPECT_FALSE(transport.shared_memory) << "shared memory is opt-in";
+  extras.shm = true;
+  EXPECT_TRUE(hdds::transport_from(options, extras).shared_memory) << "--shm";
+  extras.no_shm = true;
+  EXPECT_FALSE(hdds::transport_from(options, extras).shared_memory) << "--no-shm wins";
   EXPECT_NE(hdds::describe(transport).find("no multicast"), std::string::npos);
 }
 
@@ -255,4 +262,44 @@ TEST(dds_transport, DomainIdsPerRunStayInRange) {
   const int mine = hdds::domain_id_for_this_process();
   EXPECT_GE(mine, 1);
   EXPECT_LE(mine, 200);
+}
+
+// Participant ids are handed out in turn (domain.hpp): a freed id is not reused at once, which
+// with Fast DDS 2.9.1's shared-memory transport cut a new participant off from its predecessor's
+// writers.
+TEST(dds_transport, ParticipantIdsAreHandedOutInTurnAndNotReusedAtOnce) {
+  const int domain = hdds::domain_id_for_this_process();  // leased: no other process uses it
+  auto a = hdds::lease_participant_id(domain, 3);
+  auto b = hdds::lease_participant_id(domain, 3);
+  ASSERT_NE(a, nullptr);
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->id(), (a->id() + 1) % 3);
+  const int freed = a->id();
+  a.reset();
+  auto c = hdds::lease_participant_id(domain, 3);
+  ASSERT_NE(c, nullptr);
+  EXPECT_NE(c->id(), freed) << "an id freed a moment ago was handed out again";
+  EXPECT_EQ(c->id(), (b->id() + 1) % 3);
+  auto d = hdds::lease_participant_id(domain, 3);  // the freed one: the only one left
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->id(), freed);
+  EXPECT_EQ(hdds::lease_participant_id(domain, 3), nullptr) << "all 3 ids are held";
+}
+
+TEST(dds_transport, LoopbackParticipantsTakeTheLeasedIds) {
+  const int domain = hdds::domain_id_for_this_process();
+  auto shm = profile("loopback");
+  shm.shared_memory = true;  // the ids are leased where a port is a shared-memory segment
+  auto first = std::make_unique<hdds::Participant>(shm, domain, "first");
+  auto second = std::make_unique<hdds::Participant>(shm, domain, "second");
+  const auto id = [](const hdds::Participant& p) {
+    return p.native()->get_qos().wire_protocol().participant_id;
+  };
+  const int ids = static_cast<int>(hdds::kMaxInitialPeersRange);
+  EXPECT_EQ(id(*second), (id(*first) + 1) % ids);
+  const int freed = id(*first);
+  first.reset();
+  hdds::Participant third(shm, domain, "third");
+  EXPECT_NE(id(third), freed);
+  EXPECT_EQ(id(third), (id(*second) + 1) % ids);
 }

@@ -33,6 +33,8 @@ foreach(scenario ${HIL_SCENARIO_FILES})
   get_filename_component(stem ${scenario} NAME_WE)
   if(stem STREQUAL "example9-deadzone")
     hil_distributed_test(equals_sim.${stem} 240 equals_sim.sh ${scenario} --twice)
+    # The opt-in shared-memory transport (docs/transports.md) carries a run just as well.
+    hil_distributed_test(equals_sim.shm.${stem} 180 equals_sim.sh ${scenario} --shm)
   else()
     hil_distributed_test(equals_sim.${stem} 180 equals_sim.sh ${scenario})
   endif()

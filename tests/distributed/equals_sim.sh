@@ -1,19 +1,28 @@
 #!/usr/bin/env bash
 # A distributed run of SCENARIO through hil-run (4 processes + the recorder) writes the same
 # timeseries.csv as hil-sim, byte for byte, and the same tracking metrics; every process exits 0.
-#   equals_sim.sh SCENARIO [--twice]   (--twice: a second distributed run, identical to the first)
+#   equals_sim.sh SCENARIO [--twice] [--shm]
+#     --twice: a second distributed run, identical to the first
+#     --shm:   every process also on Fast DDS's shared-memory transport (opt-in, docs/transports.md)
 source "$(dirname "$0")/lib.sh"
 scenario=$1
 shift
 twice=0
-[ "${1:-}" = "--twice" ] && twice=1
+shm=()
+for arg in "$@"; do
+  case $arg in
+    --twice) twice=1 ;;
+    --shm) shm=(--shm) ;;
+    *) fail "unknown option $arg" ;;
+  esac
+done
 
 run_sim "$scenario" "$WORK/sim"
 
 distributed_run() {  # distributed_run OUT
   local out=$1 t0 status
   t0=$(now_ns)
-  "$HIL_BIN/hil-run" "$scenario" --out "$out" --no-figures --quiet >"$out.out" 2>&1
+  "$HIL_BIN/hil-run" "$scenario" --out "$out" --no-figures --quiet "${shm[@]}" >"$out.out" 2>&1
   status=$?
   log "hil-run $(basename "$scenario"): exit $status in $(ms_since "$t0") ms," \
     "$(jqr "$out/metrics.json" .steps_per_s) steps/s, startup $(jqr "$out/metrics.json" .startup_s) s"
@@ -42,6 +51,12 @@ distributed_run() {  # distributed_run OUT
   for f in clock plant actuator controller recorder hil-run; do
     [ -s "$out/$f.log" ] || fail "no log $out/$f.log"
   done
+  # The transport each node says it created (the first line of its log).
+  local want="transport 'loopback': UDPv4 on 127.0.0.1"
+  [ ${#shm[@]} -gt 0 ] && want="transport 'loopback': shared memory + UDPv4 on 127.0.0.1"
+  for f in clock plant actuator controller; do
+    grep -qF "$want" "$out/$f.log" || fail "$f did not use $want: $(head -n 1 "$out/$f.log")"
+  done
   check_no_orphans "$out/metrics.json"
 }
 
@@ -51,4 +66,4 @@ if [ "$twice" -eq 1 ]; then
   cmp "$WORK/run1/timeseries.csv" "$WORK/run2/timeseries.csv" || fail "two distributed runs differ"
 fi
 check_no_shm_leftovers
-pass "$(basename "$scenario"): distributed == in-process$([ "$twice" -eq 1 ] && echo ', twice')"
+pass "$(basename "$scenario"): distributed == in-process$([ "$twice" -eq 1 ] && echo ', twice')$([ ${#shm[@]} -gt 0 ] && echo ', over shared memory')"

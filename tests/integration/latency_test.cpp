@@ -76,6 +76,6 @@ TEST_P(latency_probe, BothRolesExitZeroAndReportTheNumbers) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Paths, latency_probe,
-                         ::testing::Values(Case{"shm_listener", {}},
+                         ::testing::Values(Case{"shm_listener", {"--shm"}},
                                            Case{"udp_waitset", {"--no-shm", "--mode", "waitset"}}),
                          [](const auto& param_info) { return std::string(param_info.param.name); });

@@ -335,6 +335,9 @@ std::vector<std::string> pong_arguments(const Options& options) {
   for (const auto& peer : options.extras.peers) {
     args.insert(args.end(), {"--peer", peer});
   }
+  if (options.extras.shm) {
+    args.emplace_back("--shm");
+  }
   if (options.extras.no_shm) {
     args.emplace_back("--no-shm");
   }

@@ -119,8 +119,11 @@ std::vector<std::string> local_ipv4_addresses() {
 void add_transport_extra_options(CLI::App& app, TransportExtras& extras) {
   app.add_option("--peer", extras.peers,
                  "lan profile: unicast discovery peer a.b.c.d[:port] (repeatable)");
+  app.add_flag("--shm", extras.shm,
+               "loopback profile: also Fast DDS's shared-memory transport (off by default: "
+               "Fast DDS 2.9.1 can leave a participant deaf, docs/transports.md)");
   app.add_flag("--no-shm", extras.no_shm,
-               "loopback profile: UDPv4 on 127.0.0.1 only, no shared memory");
+               "loopback profile: UDPv4 on 127.0.0.1 only (the default; overrides --shm)");
 }
 
 TransportOptions transport_from(const hil::common::CommonOptions& options,
@@ -130,7 +133,7 @@ TransportOptions transport_from(const hil::common::CommonOptions& options,
   transport.interface_address = options.interface_address;
   transport.discovery_server = options.discovery_server;
   transport.peers = extras.peers;
-  transport.shared_memory = !extras.no_shm;
+  transport.shared_memory = extras.shm && !extras.no_shm;
   if (extras.no_data_sharing) transport.data_sharing = false;
   return transport;
 }

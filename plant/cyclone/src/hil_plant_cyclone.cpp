@@ -32,6 +32,9 @@ int main(int argc, char** argv) {
                  "lan: unicast discovery peer a.b.c.d[:port] (repeatable)");
   app.add_flag("--no-shm", no_shm,
                "accepted for compatibility with hil-plant: this plant always uses UDP only");
+  bool shm = false;
+  app.add_flag("--shm", shm,
+               "accepted for compatibility with hil-plant: this plant always uses UDP only");
   app.add_option("--scenario", options.scenario,
                  "scenario file: refuse a run whose scenario differs (exit 2)")
       ->check(CLI::ExistingFile);

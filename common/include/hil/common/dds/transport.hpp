@@ -34,7 +34,11 @@ struct TransportOptions {
   // added, so processes on the same machine find each other.
   std::vector<std::string> peers;
   std::string discovery_server;  // discovery-server: "a.b.c.d:port" of server id 0
-  bool shared_memory = true;     // loopback: false = UDPv4 on 127.0.0.1 only
+  // loopback: also the shared-memory transport (--shm). Off by default: with Fast DDS 2.9.1's
+  // shared-memory transport a participant can go deaf for good (a descriptor of a writer that has
+  // exited makes its port's listener fail on it forever), and it is not faster than UDP on
+  // loopback here (docs/latency.md, docs/transports.md).
+  bool shared_memory = false;
   // loopback with shared memory: let Fast DDS use data-sharing (AUTO) for bounded types. Off for
   // every participant of a run (the SHM transport carries the samples; the latency is the same
   // within this machine's noise, docs/latency.md): when a peer is SIGKILLed holding its pool's
@@ -51,13 +55,14 @@ struct TransportOptions {
 // Extra transport flags that are not in CommonOptions.
 struct TransportExtras {
   std::vector<std::string> peers;  // --peer (repeatable), lan profile
-  bool no_shm = false;             // --no-shm, loopback profile
+  bool shm = false;                // --shm, loopback profile: also shared memory
+  bool no_shm = false;             // --no-shm, loopback profile: UDP only (the default; wins)
   // Not a flag: data-sharing off (now the default of every participant, TransportOptions); kept
   // for the processes that must outlive any peer to say so explicitly (hil-run's recorder).
   bool no_data_sharing = false;
 };
 
-// Registers --peer and --no-shm on `app`.
+// Registers --peer, --shm and --no-shm on `app`.
 void add_transport_extra_options(CLI::App& app, TransportExtras& extras);
 
 // The transport options the common flags (--transport --interface --discovery-server) ask for.
