@@ -32,9 +32,9 @@ int domain_id_for_this_process();
 // participant that wrote to the old holder keeps the old port segment mapped; when the new holder
 // finds the port a zombie it removes the segment and creates a fresh one (fixed upstream in 2.14,
 // eProsima/Fast-DDS#4728), and the old writers go on writing into the removed segment: the new
-// participant hears nobody who knew its predecessor, although discovery (UDP) matches them. Seen
-// as a run whose controller never received the run configuration, after a monitor refused by the
-// run exited while the run's nodes were starting (1 run in 30 under load).
+// participant hears nobody who knew its predecessor, although discovery (UDP) matches them. Only
+// with the shared-memory transport (--shm, opt-in); a defence against a known upstream defect, not
+// caught in the act here (docs/transports.md, "Participant ids").
 //
 // The lease hands out the ids 0..kMaxInitialPeersRange-1 in turn, per domain and host: a freed id
 // comes back only after every other free one was handed out since. The turn is kept in
