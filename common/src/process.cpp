@@ -169,6 +169,12 @@ void exit_if_teardown_hangs(int exit_code, std::chrono::milliseconds limit) {
   }).detach();
 }
 
+void exit_skipping_teardown(int exit_code) {
+  spdlog::apply_all([](const std::shared_ptr<spdlog::logger>& logger) { logger->flush(); });
+  std::fflush(nullptr);
+  std::_Exit(exit_code);
+}
+
 long peak_rss_kb() {
   std::ifstream in("/proc/self/status");
   std::string line;

@@ -651,17 +651,29 @@ int main(int argc, char** argv) {
   };
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   Shutdown::install();
-  try {
-    for (const auto& command : more) {
-      if (command.subcommand->parsed()) return command.run();
+  // A monitor comes and goes while runs go on: over UDP its participant is retired, not deleted,
+  // and the process ends without announcing its removal to the run's processes
+  // (hil::common::exit_skipping_teardown says why). With --shm only a clean delete removes its
+  // /dev/shm files.
+  const bool shared_memory =
+      hdds::transport_from(options.common, options.transport_extras).shared_memory;
+  if (!shared_memory) hdds::retire_participants_on_destroy();
+  const int status = [&]() -> int {
+    try {
+      for (const auto& command : more) {
+        if (command.subcommand->parsed()) return command.run();
+      }
+      if (list->parsed()) return run_list(options, wait_s, expect, expect_topics);
+      if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
+      if (watch->parsed())
+        return run_watch(options, duration_s, period_s, plain || !isatty(1), metrics_window_s,
+                         count);
+      return run_hz(options, topic, duration_s, window_s, count);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hil-monitor: %s\n", e.what());
+      return kExitFailure;
     }
-    if (list->parsed()) return run_list(options, wait_s, expect, expect_topics);
-    if (echo->parsed()) return run_echo(options, topic, count, timeout_s);
-    if (watch->parsed())
-      return run_watch(options, duration_s, period_s, plain || !isatty(1), metrics_window_s, count);
-    return run_hz(options, topic, duration_s, window_s, count);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "hil-monitor: %s\n", e.what());
-    return kExitFailure;
-  }
+  }();
+  if (!shared_memory) exit_skipping_teardown(status);
+  return status;
 }

@@ -3,6 +3,9 @@
 
 #include "hil/common/dds/domain.hpp"
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <mutex>
 #include <stdexcept>
@@ -106,8 +109,33 @@ bool Participant::ReaderBook::is_reliable(const eprosima::fastrtps::rtps::GUID_t
   return it != reliable_.end() && it->second;
 }
 
+namespace {
+std::atomic<bool> g_retire_on_destroy{false};
+}  // namespace
+
+void retire_participants_on_destroy() {
+  g_retire_on_destroy.store(true);
+}
+
 Participant::~Participant() {
+  if (g_retire_on_destroy.load() && !leaves_files_on_exit()) {
+    retire();
+    return;
+  }
   destroy();
+}
+
+void Participant::retire() noexcept {
+  close_readers();
+  wait_writers_delivered(std::chrono::milliseconds(500));
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (participant_ == nullptr) return;
+  // The DDS entities outlive this object: nothing of it may be called back.
+  for (auto& core : writers_) {
+    if (auto* writer = core->detach()) writer->set_listener(nullptr);
+  }
+  participant_->set_listener(nullptr);
+  participant_ = nullptr;  // left to the process's end (exit_skipping_teardown)
 }
 
 bool Participant::data_sharing_allowed() const {
@@ -115,6 +143,26 @@ bool Participant::data_sharing_allowed() const {
   // this, a "UDP only" participant still delivers bounded types through /dev/shm.
   return transport_.profile == kLoopbackProfile && transport_.shared_memory &&
          transport_.data_sharing;
+}
+
+bool Participant::leaves_files_on_exit() const {
+  return transport_.profile == kLoopbackProfile && transport_.shared_memory;
+}
+
+bool Participant::wait_writers_delivered(std::chrono::milliseconds timeout) {
+  std::vector<std::shared_ptr<detail::WriterCore>> writers;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    writers = writers_;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  bool all = true;
+  for (const auto& core : writers) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    all = core->wait_for_acknowledgments(std::max(left, std::chrono::milliseconds(0))) && all;
+  }
+  return all;
 }
 
 std::string Participant::guid_prefix() const {

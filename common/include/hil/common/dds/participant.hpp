@@ -25,6 +25,14 @@
 
 namespace hil::common::dds {
 
+// From now on, in this process, a Participant that leaves nothing behind (UDP only) is retired
+// when it is destroyed instead of deleted: its readers are deleted (no callback runs after the
+// destructor), its listeners detached, its writers' samples waited for (bounded), and the DDS
+// participant itself stays until the process ends with hil::common::exit_skipping_teardown, so
+// its removal is never announced (that function says why). For a process whose participants live
+// until it exits (hil-monitor); it must then end with exit_skipping_teardown.
+void retire_participants_on_destroy();
+
 class Participant {
  public:
   // Creates the participant (enabled) with its publisher and subscriber. Throws std::runtime_error
@@ -60,6 +68,14 @@ class Participant {
   // state it is about to destroy before the participant (its status publisher, say).
   void close_readers() noexcept;
 
+  // True if only a clean delete of this participant leaves /dev/shm as it found it: it uses the
+  // shared-memory transport or data-sharing. False for UDP only: its process may end without
+  // deleting it (hil::common::exit_skipping_teardown), the kernel closes its sockets.
+  bool leaves_files_on_exit() const;
+  // Waits, at most `timeout` in all, until every writer's samples are acknowledged by its matched
+  // reliable readers (what a clean delete's writer linger would have sent). False if some are not.
+  bool wait_writers_delivered(std::chrono::milliseconds timeout);
+
   int domain_id() const { return domain_id_; }
   const std::string& name() const { return name_; }
   const TransportOptions& transport() const { return transport_; }
@@ -81,6 +97,7 @@ class Participant {
                                                     const QosPreset& qos, WakeMode wake,
                                                     detail::ReaderCore::DataHook on_data);
   void destroy() noexcept;
+  void retire() noexcept;                 // see retire_participants_on_destroy()
   void delete_readers_locked() noexcept;  // with mutex_ held
 
   // Remote readers as discovery announced them: reliable or not (for
