@@ -36,12 +36,21 @@ extern "C" void on_pause_signal(int signal_number) {
   g_pause_request.store(signal_number == SIGUSR1 ? 1 : -1);
 }
 
+// The lockstep grant window's default and bound. The bound keeps every step a barrier participant
+// has not taken yet in its writers' history: a data writer keeps kDefaultPerStepDepth (8) samples,
+// and the plant publishes state k+1 with its ack of k, so at most W + 1 samples of a topic are in
+// flight past the slowest acknowledging participant (the recorder).
+constexpr std::int64_t kDefaultWindow = 4;
+constexpr std::int64_t kMaxWindow = 6;
+
 struct ClockOptions {
   NodeOptions node;
   RealtimeOptions realtime;
   double rtf = 0.0;
   double wait_timeout_s = 15.0;
   double step_timeout_s = 2.0;
+  // Lockstep grant window W (docs/lockstep.md): steps granted beyond the last completed one.
+  std::int64_t window = kDefaultWindow;
   std::vector<std::string> required = {names::kPlant, names::kActuator, names::kController};
 };
 
@@ -103,6 +112,7 @@ class ClockMaster {
     }
     peers_.resize(options.required.size());
     last_acked_.assign(options.required.size(), -1);
+    window_ = (realtime_ || options.rtf > 0) ? 1 : options.window;
     ack_arrivals_.assign(options.required.size(), std::vector<AckArrival>(kAckHistory));
     // One more slot than participants: the clock's own, for a tick it published late.
     overruns_.assign(options.required.size() + 1, 0);
@@ -137,6 +147,18 @@ class ClockMaster {
     participant_.reset();
   }
 
+  // True if the process may end without deleting the participant (UDP only: nothing left behind,
+  // hil::common::exit_skipping_teardown says why).
+  bool may_skip_teardown() const { return !participant_->leaves_files_on_exit(); }
+
+  // The last heartbeat out, no callback after it, every writer's samples delivered (bounded).
+  void quiesce() {
+    status_->stop();
+    status_->publish();
+    participant_->close_readers();
+    participant_->wait_writers_delivered(std::chrono::milliseconds(500));
+  }
+
   int run() {
     publish_config();
     if (!wait_until_ready()) return finish_with_error();
@@ -144,6 +166,7 @@ class ClockMaster {
                dt_ns_,
                options_.rtf > 0 ? " at real-time factor " + std::to_string(options_.rtf)
                                 : ", as fast as possible");
+    if (!realtime_) log_->info("lockstep grant window: {} step(s)", window_);
     set_state(hil::STATE_RUNNING, "");
     start_ns_ = monotonic_ns();
     if (realtime_) {
@@ -164,7 +187,8 @@ class ClockMaster {
     {
       std::lock_guard<std::mutex> lock(step_mutex_);
       step_started_ns_ = monotonic_ns();
-      publish_tick_locked(hil::TICK_STEP, 0);
+      publish_tick_locked(hil::TICK_STEP, 0);  // the start: every participant reads it
+      grant_locked();                          // and, with W > 1, the window's first steps
     }
     return supervise();
   }
@@ -253,32 +277,54 @@ class ClockMaster {
       on_realtime_ack_locked(it->second, a, info, arrived_ns);
       return;
     }
-    if (finished_ || a.stamp().step() != current_step_) {
-      if (a.stamp().step() != current_step_) {
-        log_->warn("rejected {} sample from {} (writer {}): step {}, expected {}", topics::kAck,
-                   a.participant().to_string(), hdds::writer_guid(info), a.stamp().step(),
-                   current_step_);
-      }
+    on_lockstep_ack_locked(it->second, a, info);
+  }
+
+  // Lockstep: each acknowledging participant acknowledges the steps granted to it in order; a step
+  // is complete when all have. Completing steps moves the window (grant_locked).
+  void on_lockstep_ack_locked(std::size_t who, const hil::StepAck& a,
+                              const hdds::SampleInfo& info) {
+    if (finished_) return;
+    const auto step = static_cast<std::int64_t>(a.stamp().step());
+    if (step <= last_acked_[who] || step > static_cast<std::int64_t>(current_step_)) {
+      log_->warn("rejected {} sample from {} (writer {}): step {}, expected {}..{}", topics::kAck,
+                 a.participant().to_string(), hdds::writer_guid(info), step, last_acked_[who] + 1,
+                 current_step_);
       return;
     }
     if (!a.ok()) {
       abort_reason_ =
-          a.participant().to_string() + " could not compute step " + std::to_string(current_step_);
+          a.participant().to_string() + " could not compute step " + std::to_string(step);
       return;
     }
-    acked_ |= 1u << it->second;
-    if (acked_ != all_acked()) return;
-    // Step complete.
-    if (current_step_ + 1 >= steps_) {
+    last_acked_[who] = step;
+    const std::int64_t done = completed_step_locked();
+    if (done <= completed_) return;
+    completed_ = done;
+    step_started_ns_ = monotonic_ns();  // the step timeout counts from the last progress
+    if (completed_ + 1 >= static_cast<std::int64_t>(steps_)) {
       finished_ = true;
       return;
     }
     if (paused_ || options_.rtf > 0) {
-      step_complete_ = true;  // the supervisor publishes the next tick (pacing or pause)
+      // The supervisor publishes the next tick (pacing: one step per deadline; or the resume).
+      step_complete_ = completed_ == static_cast<std::int64_t>(current_step_);
       return;
     }
-    publish_tick_locked(hil::TICK_STEP,
-                        current_step_ + 1);  // as fast as possible: from this thread
+    grant_locked();  // as fast as possible: from this thread
+  }
+
+  // Lockstep, as fast as possible: grant through completed + W once at most W/2 granted steps are
+  // still outstanding (W = 1: the next step as soon as the last one completed, one tick per step;
+  // W = 4: a tick every other step). A tick TICK_STEP k grants every step up to k: the nodes
+  // compute step k once they hold tick j >= k and their inputs stamped k (docs/lockstep.md).
+  void grant_locked() {
+    if (realtime_ || options_.rtf > 0 || paused_) return;
+    const std::int64_t granted = static_cast<std::int64_t>(current_step_);
+    if (granted - completed_ > window_ / 2) return;
+    const std::int64_t next =
+        std::min<std::int64_t>(completed_ + window_, static_cast<std::int64_t>(steps_) - 1);
+    if (next > granted) publish_tick_locked(hil::TICK_STEP, static_cast<std::uint64_t>(next));
   }
 
   // Real time: acks of several steps may be outstanding (the chain slips behind the ticks after an
@@ -522,17 +568,10 @@ class ClockMaster {
     return out;
   }
 
-  std::uint32_t all_acked() const {
-    std::uint32_t mask = 0;
-    for (const auto& name : acknowledging_) mask |= 1u << index_.at(name);
-    return mask;
-  }
-
   // With step_mutex_ held.
   void publish_tick_locked(hil::TickKind kind, std::uint64_t step) {
     if (kind == hil::TICK_STEP) {
       current_step_ = step;
-      acked_ = 0;
       step_complete_ = false;
       if (!realtime_) step_started_ns_ = monotonic_ns();  // real time: reset on progress instead
       last_step_.store(step);
@@ -676,12 +715,13 @@ class ClockMaster {
                                                                        options_.rtf)
                                : now;
           if (now >= due) publish_tick_locked(hil::TICK_STEP, next);
-        } else if (!paused_ && !step_complete_ && now - step_started_ns_ > step_timeout_ns) {
+        } else if (!paused_ && completed_ < static_cast<std::int64_t>(current_step_) &&
+                   now - step_started_ns_ > step_timeout_ns) {
           std::vector<std::string> missing;
           for (const auto& name : acknowledging_) {
-            if ((acked_ & (1u << index_.at(name))) == 0u) missing.push_back(name);
+            if (last_acked_[index_.at(name)] <= completed_) missing.push_back(name);
           }
-          abort_reason_ = "step " + std::to_string(current_step_) + " not completed within " +
+          abort_reason_ = "step " + std::to_string(completed_ + 1) + " not completed within " +
                           fmt::format("{:g}", options_.step_timeout_s) +
                           " s: no acknowledgement from " + join(missing);
           break;
@@ -826,8 +866,8 @@ class ClockMaster {
   std::string duplicate_;  // "two participants named ..." (peers_mutex_)
 
   std::mutex step_mutex_;
-  std::uint64_t current_step_ = 0;
-  std::uint32_t acked_ = 0;
+  std::uint64_t current_step_ = 0;  // the last step ticked (lockstep: granted)
+  std::int64_t window_ = 1;         // lockstep grant window (1 when paced by --rtf)
   bool step_complete_ = false;
   bool finished_ = false;
   bool paused_ = false;
@@ -887,6 +927,11 @@ int main(int argc, char** argv) {
                  "longest a step may take before the run aborts")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
+  app.add_option("--window", options.window,
+                 "lockstep, as fast as possible: steps granted ahead of the last completed one "
+                 "(1 = one tick per step, the clock on every step's path; docs/lockstep.md)")
+      ->check(CLI::Range(std::int64_t{1}, kMaxWindow))
+      ->capture_default_str();
   // Beyond the four known names, any participant name (at most 31 characters, as StepAck and
   // ParticipantStatus carry it): an extra participant that records, e.g. hil-monitor record
   // --barrier.
@@ -931,8 +976,13 @@ int main(int argc, char** argv) {
     const Scenario scenario = load_scenario(options.node.common.scenario);
     ClockMaster master(options, scenario, log);
     const int status = master.run();
-    log->info("exit {}", status);
     exit_if_teardown_hangs(status);  // ~ClockMaster deletes the participant
+    if (master.may_skip_teardown()) {
+      master.quiesce();
+      log->info("exit {}", status);
+      exit_skipping_teardown(status);
+    }
+    log->info("exit {}", status);
     return status;
   } catch (const ScenarioError& e) {
     log->error("{}", e.what());

@@ -3,7 +3,8 @@
 # In one run, inside a private network namespace:
 #   1. hil-latency --role both: one-way latency over shared memory and over UDP only (the reference)
 #   2. hil-run on a 100 s Example 9 (100 000 steps: clock, plant, actuator, controller + recorder),
-#      over shared memory (--shm) and over UDP-only loopback (the default): steps/s, step period, startup time
+#      over UDP-only loopback (the default) with grant window 4 and 1, and over shared memory (--shm):
+#      steps/s, step period, wake-ups per step (voluntary context switches), startup time
 #      to step 0, peak resident memory per process (wait4 ru_maxrss, in metrics.json)
 #   3. Cyclone's ddsperf ping/pong if it is installed
 # and prints a markdown table (also written to OUT/results.md) with the step period as a multiple of
@@ -59,10 +60,13 @@ name = "example9-long"
 duration_s = $duration
 TOML
 
-runs=(shm udp)
+# udp: the default (UDP only, grant window 4); udp-w1: the clock on every step's path (--window 1,
+# the protocol before the grant window); shm: the opt-in shared-memory transport, window 4.
+runs=(udp udp-w1 shm)
 for path in "${runs[@]}"; do
   extra=()
   [ "$path" = shm ] && extra=(--shm)
+  [ "$path" = udp-w1 ] && extra=(--window 1)
   echo "== lockstep: hil-run example9-long ($duration s) over $path" >&2
   "$bin/hil-run" "$out/example9-long.toml" --out "$out/run-$path" --no-figures --quiet "${extra[@]}" \
     >"$out/run-$path.out" 2>&1 || { echo "hil-run over $path failed:" >&2; tail -n 30 "$out/run-$path.out" >&2; exit 1; }
@@ -81,21 +85,32 @@ if command -v ddsperf >/dev/null; then
 fi
 
 # The table.
-lat() { jq -r ".one_way_us.$2" "$out/latency-$1.json"; }
+lat() { local f=$1; [ "$f" = shm ] || f=udp; jq -r ".one_way_us.$2" "$out/latency-$f.json"; }
+label() {
+  case $1 in
+    udp) echo 'UDP only (the default), window 4' ;;
+    udp-w1) echo 'UDP only, window 1 (--window 1)' ;;
+    shm) echo 'shared memory + UDP (--shm), window 4' ;;
+  esac
+}
+# Voluntary context switches (wake-ups) per step, summed over the five processes (wait4 ru_nvcsw;
+# the recorder's count is hil-run's whole process).
+wakeups() { jq -r '([.processes[] | .voluntary_switches] | add) / .steps' "$out/run-$1/metrics.json"; }
 metric() { jq -r "$2" "$out/run-$1/metrics.json"; }
 {
   echo "Measured $(date -u +%Y-%m-%dT%H:%MZ) on $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg);"
   echo "$(uname -r); command: \`bench/distributed/run.sh --duration $duration --samples $samples\`."
   echo
-  echo "| path | one-way latency p50 / p90 / p99 [µs] | steps/s | step period [µs] | period / one-way p50 | startup to step 0 [s] |"
-  echo "|---|---|---|---|---|---|"
+  echo "| path | one-way latency p50 / p90 / p99 [µs] | steps/s | step period [µs] | period / one-way p50 | wake-ups per step | startup to step 0 [s] |"
+  echo "|---|---|---|---|---|---|---|"
   for path in "${runs[@]}"; do
     p50=$(lat "$path" median)
     rate=$(metric "$path" .steps_per_s)
     period=$(awk "BEGIN{printf \"%.1f\", 1e6 / $rate}")
     ratio=$(awk "BEGIN{printf \"%.1f\", 1e6 / $rate / $p50}")
-    printf '| %s | %.1f / %.1f / %.1f | %.0f | %s | %s | %.3f |\n' "$([ "$path" = shm ] && echo 'shared memory + UDP' || echo 'UDP only (the default)')" \
-      "$p50" "$(lat "$path" p90)" "$(lat "$path" p99)" "$rate" "$period" "$ratio" "$(metric "$path" .startup_s)"
+    printf '| %s | %.1f / %.1f / %.1f | %.0f | %s | %s | %.1f | %.3f |\n' "$(label "$path")" \
+      "$p50" "$(lat "$path" p90)" "$(lat "$path" p99)" "$rate" "$period" "$ratio" "$(wakeups "$path")" \
+      "$(metric "$path" .startup_s)"
   done
   echo
   echo "Peak resident memory per process (wait4 ru_maxrss; the recorder is hil-run itself) [MB]:"
@@ -112,15 +127,15 @@ metric() { jq -r "$2" "$out/run-$1/metrics.json"; }
   echo
   echo "Cyclone ddsperf: $ddsperf_line."
   echo
-  rate=$(metric shm .steps_per_s)
-  p50=$(lat shm median)
+  rate=$(metric udp .steps_per_s)
+  p50=$(lat udp median)
   ratio=$(awk "BEGIN{printf \"%.1f\", 1e6 / $rate / $p50}")
-  startup=$(metric shm .startup_s)
-  rss=$(jq '[.processes[] | .max_rss_kb] | max / 1024' "$out/run-shm/metrics.json")
+  startup=$(metric udp .startup_s)
+  rss=$(jq '[.processes[] | .max_rss_kb] | max / 1024' "$out/run-udp/metrics.json")
   verdict() { [ "$1" = 1 ] && echo met || echo "**not met**"; }
-  echo "Targets (shared memory run):"
+  echo "Targets (the default run: UDP only, window 4):"
   echo "- >= 5000 steps/s: $(printf '%.0f' "$rate") — $(verdict "$(awk "BEGIN{print ($rate >= 5000)}")")"
-  echo "- step period <= 5x one-way latency: ${ratio}x — $(verdict "$(awk "BEGIN{print ($ratio <= 5)}")")"
+  echo "- step period <= 4x one-way p50: ${ratio}x — $(verdict "$(awk "BEGIN{print ($ratio <= 4)}")")"
   echo "- startup to step 0 <= 1.5 s: $(printf '%.3f' "$startup") s — $(verdict "$(awk "BEGIN{print ($startup <= 1.5)}")")"
   echo "- <= 40 MB resident per process: max $(printf '%.1f' "$rss") MB — $(verdict "$(awk "BEGIN{print ($rss <= 40)}")")"
 } | tee "$out/results.md"

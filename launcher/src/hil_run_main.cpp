@@ -2,6 +2,7 @@
 // hil-controller), records the run in-process as participant "recorder", waits, and collects the
 // run folder (the same format as hil-sim's). docs/running-distributed.md.
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -52,6 +53,7 @@ struct Options {
   std::vector<std::string> overrides;
   double rtf = 0.0;
   bool rtf_given = false;
+  int window = 0;  // 0: the clock's default
   common::RealtimeOptions realtime;
   int domain = -1;
   bool no_figures = false;
@@ -359,6 +361,10 @@ int main(int argc, char** argv) {
       app.add_option("--rtf", opt.rtf,
                      "real-time factor of the lockstep clock (0 = as fast as possible)")
           ->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--window", opt.window,
+                 "lockstep grant window passed to hil-clock: steps granted ahead of the last "
+                 "completed one (1 = one tick per step; default: the clock's, 4; docs/lockstep.md)")
+      ->check(CLI::Range(1, 6));
   common::add_realtime_options(app, opt.realtime);
   app.add_option("--domain", opt.domain, "DDS domain id (default: a free one picked for this run)")
       ->check(CLI::Range(0, 232));
@@ -500,6 +506,8 @@ int main(int argc, char** argv) {
         "--step-timeout-s", format_number(opt.step_timeout_s, true),
         "--required",       required};
     if (opt.rtf_given) clock_args.insert(clock_args.end(), {"--rtf", format_number(opt.rtf, true)});
+    if (opt.window > 0)
+      clock_args.insert(clock_args.end(), {"--window", std::to_string(opt.window)});
     const auto realtime_args = common::realtime_arguments(opt.realtime);
     clock_args.insert(clock_args.end(), realtime_args.begin(), realtime_args.end());
     children.push_back(make_child(common::names::kClock, clock_args));
@@ -884,8 +892,18 @@ int main(int argc, char** argv) {
     recorder_rejected = recorder->rejected();
   }
   const std::uint64_t run_id = runtime ? runtime->run_id() : 0;
-  runtime.reset();
+  // UDP only: the recorder's participant is not deleted, the process ends without it (below;
+  // hil::common::exit_skipping_teardown says why). Otherwise a clean delete removes its files.
+  if (runtime && runtime->exit_skipping_teardown_possible()) {
+    runtime->quiesce();
+    runtime->participant().wait_writers_delivered(std::chrono::milliseconds(500));
+  } else {
+    runtime.reset();
+  }
   const long recorder_rss_kb = common::peak_rss_kb();
+  // hil-run's own threads (the recorder, the supervision): the recorder's wake-ups, roughly.
+  rusage recorder_usage{};
+  ::getrusage(RUSAGE_SELF, &recorder_usage);
   const auto removed = launcher::remove_stale_dds_shm(shm_before);
   if (!removed.empty()) {
     log->info("removed {} Fast DDS shared-memory file(s) left by killed processes", removed.size());
@@ -970,6 +988,8 @@ int main(int argc, char** argv) {
                              {"exit_status", child.exit_status},
                              {"exit", launcher::describe_exit(child)},
                              {"max_rss_kb", child.max_rss_kb},
+                             {"voluntary_switches", child.voluntary_switches},
+                             {"involuntary_switches", child.involuntary_switches},
                              {"exit_unix_ns", child.exit_unix_ns},
                              {"rejected_samples", rejected_of(child.name)},
                              {"log", child.name + ".log"}};
@@ -995,6 +1015,8 @@ int main(int argc, char** argv) {
       {"exit_status", recorder_status},
       {"exit", "exit " + std::to_string(recorder_status) + " (in hil-run)"},
       {"max_rss_kb", recorder_rss_kb},
+      {"voluntary_switches", recorder_usage.ru_nvcsw},
+      {"involuntary_switches", recorder_usage.ru_nivcsw},
       {"rejected_samples", recorder_rejected},
       {"log", "recorder.log"}};
   m["processes"] = processes;
@@ -1025,5 +1047,6 @@ int main(int argc, char** argv) {
   print_summary(m);
   std::printf("%-28s %s\n", "run folder", run_dir.c_str());
   std::fflush(stdout);
+  if (runtime) common::exit_skipping_teardown(exit_status);
   return exit_status;
 }

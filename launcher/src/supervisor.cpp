@@ -156,6 +156,8 @@ bool poll(Child& child) {
   clock_gettime(CLOCK_REALTIME, &now);
   child.exit_unix_ns = static_cast<std::int64_t>(now.tv_sec) * 1000000000LL + now.tv_nsec;
   child.max_rss_kb = usage.ru_maxrss;
+  child.voluntary_switches = usage.ru_nvcsw;
+  child.involuntary_switches = usage.ru_nivcsw;
   if (WIFEXITED(status)) {
     child.exit_status = WEXITSTATUS(status);
     child.term_signal = 0;

@@ -35,6 +35,13 @@ foreach(scenario ${HIL_SCENARIO_FILES})
     hil_distributed_test(equals_sim.${stem} 240 equals_sim.sh ${scenario} --twice)
     # The opt-in shared-memory transport (docs/transports.md) carries a run just as well.
     hil_distributed_test(equals_sim.shm.${stem} 180 equals_sim.sh ${scenario} --shm)
+    # The lockstep grant window (docs/lockstep.md): the same numbers at W = 1 (the clock on every
+    # step's path), the default 4 (every test above) and the largest, 6.
+    hil_distributed_test(window.1.${stem} 180 equals_sim.sh ${scenario} --window 1)
+    hil_distributed_test(window.6.${stem} 180 equals_sim.sh ${scenario} --window 6)
+  elseif(stem STREQUAL "example10-backlash")
+    hil_distributed_test(equals_sim.${stem} 180 equals_sim.sh ${scenario})
+    hil_distributed_test(window.1.${stem} 180 equals_sim.sh ${scenario} --window 1)
   else()
     hil_distributed_test(equals_sim.${stem} 180 equals_sim.sh ${scenario})
   endif()

@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
 # A distributed run of SCENARIO through hil-run (4 processes + the recorder) writes the same
 # timeseries.csv as hil-sim, byte for byte, and the same tracking metrics; every process exits 0.
-#   equals_sim.sh SCENARIO [--twice] [--shm]
-#     --twice: a second distributed run, identical to the first
-#     --shm:   every process also on Fast DDS's shared-memory transport (opt-in, docs/transports.md)
+#   equals_sim.sh SCENARIO [--twice] [--shm] [--window W]
+#     --twice:    a second distributed run, identical to the first
+#     --shm:      every process also on Fast DDS's shared-memory transport (opt-in, docs/transports.md)
+#     --window W: the clock's lockstep grant window (docs/lockstep.md); the clock must log it
 source "$(dirname "$0")/lib.sh"
 scenario=$1
 shift
 twice=0
 shm=()
-for arg in "$@"; do
-  case $arg in
+window=()
+while [ $# -gt 0 ]; do
+  case $1 in
     --twice) twice=1 ;;
     --shm) shm=(--shm) ;;
-    *) fail "unknown option $arg" ;;
+    --window) window=(--window "$2"); shift ;;
+    *) fail "unknown option $1" ;;
   esac
+  shift
 done
 
 run_sim "$scenario" "$WORK/sim"
@@ -22,7 +26,7 @@ run_sim "$scenario" "$WORK/sim"
 distributed_run() {  # distributed_run OUT
   local out=$1 t0 status
   t0=$(now_ns)
-  "$HIL_BIN/hil-run" "$scenario" --out "$out" --no-figures --quiet "${shm[@]}" >"$out.out" 2>&1
+  "$HIL_BIN/hil-run" "$scenario" --out "$out" --no-figures --quiet "${shm[@]}" "${window[@]}" >"$out.out" 2>&1
   status=$?
   log "hil-run $(basename "$scenario"): exit $status in $(ms_since "$t0") ms," \
     "$(jqr "$out/metrics.json" .steps_per_s) steps/s, startup $(jqr "$out/metrics.json" .startup_s) s"
@@ -57,6 +61,9 @@ distributed_run() {  # distributed_run OUT
   for f in clock plant actuator controller; do
     grep -qF "$want" "$out/$f.log" || fail "$f did not use $want: $(head -n 1 "$out/$f.log")"
   done
+  local w=${window[1]:-4}
+  grep -q "lockstep grant window: $w step(s)" "$out/clock.log" ||
+    fail "the clock did not run with grant window $w: $(grep 'grant window' "$out/clock.log")"
   check_no_orphans "$out/metrics.json"
 }
 
@@ -66,4 +73,4 @@ if [ "$twice" -eq 1 ]; then
   cmp "$WORK/run1/timeseries.csv" "$WORK/run2/timeseries.csv" || fail "two distributed runs differ"
 fi
 check_no_shm_leftovers
-pass "$(basename "$scenario"): distributed == in-process$([ "$twice" -eq 1 ] && echo ', twice')$([ ${#shm[@]} -gt 0 ] && echo ', over shared memory')"
+pass "$(basename "$scenario"): distributed == in-process$([ "$twice" -eq 1 ] && echo ', twice')$([ ${#shm[@]} -gt 0 ] && echo ', over shared memory')$([ ${#window[@]} -gt 0 ] && echo ", grant window ${window[1]}")"

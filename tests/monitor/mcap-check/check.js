@@ -220,6 +220,15 @@ async function main() {
   if (opt.requireSteps !== null) {
     for (const topic of Object.keys(PER_STEP)) {
       const missing = [];
+      if (topic === "hil/clock/tick") {
+        // Grants (docs/lockstep.md): TICK_STEP k grants every step up to k, so not every step has
+        // its own tick; the grants start at 0, rise, and reach the last step.
+        const grants = [...byStep[topic].keys()];
+        if (!byStep[topic].has(0)) fail(`${topic}: no tick 0`);
+        if (!byStep[topic].has(opt.requireSteps - 1)) fail(`${topic}: no grant of the last step ${opt.requireSteps - 1}`);
+        if (grants.some((k) => k >= opt.requireSteps)) fail(`${topic}: a grant beyond the last step`);
+        continue;
+      }
       for (let k = 0; k < opt.requireSteps; ++k) if (!byStep[topic].has(k)) missing.push(k);
       if (missing.length > 0) {
         fail(`${topic}: ${missing.length} of steps 0..${opt.requireSteps - 1} missing (first ${missing.slice(0, 5)})`);

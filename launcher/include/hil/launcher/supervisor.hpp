@@ -19,10 +19,12 @@ struct Child {
   std::string console_path;       // stdout + stderr of the child (Fast DDS's own messages, crashes)
   pid_t pid = -1;                 // also the process group id
   bool running = false;
-  int exit_status = -1;       // exit code, or 128 + signal if killed
-  int term_signal = 0;        // signal that killed it, 0 if it exited
-  long max_rss_kb = 0;        // peak resident set size (wait4 ru_maxrss)
-  std::int64_t start_ns = 0;  // CLOCK_MONOTONIC
+  int exit_status = -1;           // exit code, or 128 + signal if killed
+  int term_signal = 0;            // signal that killed it, 0 if it exited
+  long max_rss_kb = 0;            // peak resident set size (wait4 ru_maxrss)
+  long voluntary_switches = 0;    // context switches it asked for: its wake-ups (ru_nvcsw)
+  long involuntary_switches = 0;  // preemptions (ru_nivcsw)
+  std::int64_t start_ns = 0;      // CLOCK_MONOTONIC
   std::int64_t exit_ns = 0;
   std::int64_t exit_unix_ns = 0;  // CLOCK_REALTIME at the exit (comparable across processes)
 };
