@@ -174,13 +174,18 @@ for name in clock recorder; do
     fail "$name.log does not name its transport on ${HOST_ADDRESS[clock]}: $(grep -m1 "transport" "$WORK/run/$name.log")"
 done
 
-# The data went over the links: every host sent and received at least one packet per step.
+# The data went over the links: every host sent and received at least one packet per step, except
+# what the clock host sends: its clock grants steps in windows (docs/lockstep.md: with the default
+# W = 4 a tick every second step) and its recorder's acks stay on the host, so at least one packet
+# per two steps.
 for name in "${hosts[@]}"; do
   tx=$(link_counter "$name" tx)
   rx=$(link_counter "$name" rx)
   log "host $name eth0: $tx packets sent, $rx received ($steps steps)"
   if [ "$name" != server ]; then
-    if [ "$tx" -lt "$steps" ] || [ "$rx" -lt "$steps" ]; then
+    min_tx=$steps
+    [ "$name" = clock ] && min_tx=$((steps / 2))
+    if [ "$tx" -lt "$min_tx" ] || [ "$rx" -lt "$steps" ]; then
       fail "host $name: only $tx packets sent, $rx received on eth0 for $steps steps: the traffic did not cross hosts"
     fi
   fi
