@@ -345,7 +345,8 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
 // state. Reads only the latest (best effort, no queue to drain), so it keeps up at any speed.
 // A "full" refresh (what --count counts) shows the whole loop: a step newer than the previous
 // full refresh's, from all three per-step topics, at least one whole step in the metrics window,
-// and a status from every participant the run configuration names in its barrier.
+// and a status from the clock and from every participant the run configuration names in its
+// barrier.
 int run_watch(const NodeOptions& options, double duration_s, double period_s, bool plain,
               double window_s, std::uint64_t count) {
   auto participant = hil::monitor::make_observer_participant(options);
@@ -406,7 +407,8 @@ int run_watch(const NodeOptions& options, double duration_s, double period_s, bo
     }
     text += "  |  " + (states.empty() ? std::string("no participant seen") : states);
     const std::string metrics_text = hil::monitor::format(snapshot);
-    bool everyone = config.has_value();
+    // The clock too: it is in every run, and its status carries the overruns shown above.
+    bool everyone = config.has_value() && peers.count(names::kClock) > 0;
     if (config) {
       for (const auto& name : config->required())
         everyone = everyone && peers.count(name.to_string()) > 0;
@@ -638,8 +640,8 @@ int main(int argc, char** argv) {
   watch->add_flag("--plain", plain, "two lines per refresh instead of redrawing the screen");
   watch->add_option("--count,-n", count,
                     "stop after N full refreshes (0 = no limit): each with a newer step from all "
-                    "three loop topics, a whole step in the metrics and a status from every "
-                    "participant in the run's barrier; exit 1 if fewer by --duration-s");
+                    "three loop topics, a whole step in the metrics and a status from the clock "
+                    "and every participant in the run's barrier; exit 1 if fewer by --duration-s");
   double metrics_window_s = 2.0;
   watch->add_option("--window-s", metrics_window_s, "window of the live control metrics")
       ->check(CLI::Range(0.01, 3600.0))
