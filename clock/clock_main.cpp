@@ -422,10 +422,10 @@ class ClockMaster {
 
   // Tick `step` is due at `deadline_ns`: step - 1 must have been finished by then, else the
   // participant holding the earliest unfinished part of the steps at the deadline overran (ties:
-  // the earliest in the causal chain); or the clock did, if it published that step's tick more
-  // than a period late (the chain could not have finished it in time). Judged by when the
-  // acknowledgements arrived, not by what has arrived when the ticker gets here: the ticker itself
-  // can be late (descheduled on a loaded machine, or blocked in a write to a stalled peer's
+  // the earliest in the causal chain); or the clock did, if it published that step's tick less
+  // than half a period before this deadline (the chain had no time to finish it). Judged by when
+  // the acknowledgements arrived, not by what has arrived when the ticker gets here: the ticker
+  // itself can be late (descheduled on a loaded machine, or blocked in a write to a stalled peer's
   // shared-memory port), and a check made late would charge whoever happens to lag in the catch-up.
   // With step_mutex_ held. Returns false if a hard overrun aborts the run.
   bool check_overrun_locked(std::uint64_t step, std::int64_t deadline_ns) {
@@ -448,7 +448,11 @@ class ClockMaster {
     }
     const std::int64_t unfinished = held + 1;
     const TickRecord& tick = tick_records_[static_cast<std::size_t>(unfinished) % kAckHistory];
-    if (tick.step == unfinished && tick.published_ns - tick.due_ns > dt_ns_) {
+    // The clock's own overrun if that step's tick left it less than half a period before this
+    // deadline (a tick published late, or the catch-up after the ticker was held up). Only the
+    // first deadline or two after a late tick: a step still unfinished a period after its tick
+    // is its participant's.
+    if (tick.step == unfinished && deadline_ns - tick.published_ns < dt_ns_ / 2) {
       who = options_.required.size();
     }
     const std::string& name = slot_name(who);
