@@ -110,6 +110,7 @@ class ClockMaster {
       // Real time: everyone in the barrier acknowledges, so the clock can tell who overran.
       acknowledging_ = options.required;
     }
+    for (const auto& name : acknowledging_) acknowledging_index_.push_back(index_.at(name));
     peers_.resize(options.required.size());
     last_acked_.assign(options.required.size(), -1);
     window_ = (realtime_ || options.rtf > 0) ? 1 : options.window;
@@ -145,18 +146,6 @@ class ClockMaster {
   ~ClockMaster() {
     status_.reset();
     participant_.reset();
-  }
-
-  // True if the process may end without deleting the participant (UDP only: nothing left behind,
-  // hil::common::exit_skipping_teardown says why).
-  bool may_skip_teardown() const { return !participant_->leaves_files_on_exit(); }
-
-  // The last heartbeat out, no callback after it, every writer's samples delivered (bounded).
-  void quiesce() {
-    status_->stop();
-    status_->publish();
-    participant_->close_readers();
-    participant_->wait_writers_delivered(std::chrono::milliseconds(500));
   }
 
   int run() {
@@ -356,7 +345,7 @@ class ClockMaster {
   // The last step every acknowledging participant finished (-1: none).
   std::int64_t completed_step_locked() const {
     std::int64_t done = std::numeric_limits<std::int64_t>::max();
-    for (const auto& name : acknowledging_) done = std::min(done, last_acked_[index_.at(name)]);
+    for (const std::size_t i : acknowledging_index_) done = std::min(done, last_acked_[i]);
     return done;
   }
 
@@ -397,6 +386,12 @@ class ClockMaster {
   const std::string& slot_name(std::size_t slot) const {
     static const std::string clock_name = names::kClock;
     return slot < options_.required.size() ? options_.required[slot] : clock_name;
+  }
+
+  // The slots reported: every participant's, and the clock's only if it overran. With
+  // timing_mutex_ held.
+  std::size_t reported_slots_locked() const {
+    return options_.required.size() + (overruns_.back() > 0 ? 1 : 0);
   }
 
   // Who holds the earliest unfinished part of the steps now (ties: the earliest in the chain).
@@ -540,7 +535,7 @@ class ClockMaster {
       if (k == steps_) return;  // the last step's deadline: checked, nothing more to tick
       const std::int64_t published_ns = monotonic_ns();
       tick_jitter_.add(published_ns - due(k));
-      tick_records_[k % kAckHistory] = {static_cast<std::int64_t>(k), due(k), published_ns};
+      tick_records_[k % kAckHistory] = {static_cast<std::int64_t>(k), published_ns};
       current_step_ = k;
       last_step_.store(k);
       publish_tick_locked(hil::TICK_STEP, k);
@@ -552,8 +547,7 @@ class ClockMaster {
     status.overruns(total_overruns_);
     status.tick_jitter(to_idl(tick_jitter_.stats()));
     status.overruns_by_participant().clear();
-    for (std::size_t i = 0; i < overruns_.size() && i < 8; ++i) {
-      if (i == options_.required.size() && overruns_[i] == 0) break;  // the clock: only if late
+    for (std::size_t i = 0; i < reported_slots_locked() && i < 8; ++i) {
       hil::OverrunCount count;
       count.participant(slot_name(i));
       count.overruns(overruns_[i]);
@@ -840,8 +834,7 @@ class ClockMaster {
   std::string describe_overruns() {
     std::lock_guard<std::mutex> lock(timing_mutex_);
     std::string out;
-    for (std::size_t i = 0; i < overruns_.size(); ++i) {
-      if (i == options_.required.size() && overruns_[i] == 0) break;  // the clock: only if late
+    for (std::size_t i = 0; i < reported_slots_locked(); ++i) {
       out += (out.empty() ? "" : ", ") + slot_name(i) + " " + std::to_string(overruns_[i]);
     }
     return out;
@@ -855,6 +848,7 @@ class ClockMaster {
   std::uint64_t run_id_ = 0;
   std::map<std::string, std::size_t> index_;  // position in options_.required
   std::vector<std::string> acknowledging_;
+  std::vector<std::size_t> acknowledging_index_;  // their positions in options_.required
   std::unique_ptr<hdds::Participant> participant_;
   hdds::Writer<hil::RunConfig, hil::RunConfigPubSubType> config_writer_;
   hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> tick_writer_;
@@ -894,10 +888,9 @@ class ClockMaster {
   static constexpr std::size_t kAckHistory = 4096;
   static constexpr std::int64_t kHistorySteps = static_cast<std::int64_t>(kAckHistory);
   std::vector<std::vector<AckArrival>> ack_arrivals_;
-  // When each of the last kAckHistory ticks was due and when the ticker published it (step_mutex_).
+  // When the ticker published each of the last kAckHistory ticks (step_mutex_).
   struct TickRecord {
     std::int64_t step = -1;
-    std::int64_t due_ns = 0;
     std::int64_t published_ns = 0;
   };
   std::vector<TickRecord> tick_records_ = std::vector<TickRecord>(kAckHistory);
@@ -978,15 +971,15 @@ int main(int argc, char** argv) {
   std::signal(SIGUSR2, on_pause_signal);
   try {
     const Scenario scenario = load_scenario(options.node.common.scenario);
-    ClockMaster master(options, scenario, log);
-    const int status = master.run();
-    exit_if_teardown_hangs(status);  // ~ClockMaster deletes the participant
-    if (master.may_skip_teardown()) {
-      master.quiesce();
-      log->info("exit {}", status);
-      exit_skipping_teardown(status);
-    }
+    hdds::retire_participants_on_destroy();  // UDP only: end without announcing the removal
+    int status = kExitFailure;
+    {
+      ClockMaster master(options, scenario, log);
+      status = master.run();
+      exit_if_teardown_hangs(status);
+    }  // ~ClockMaster deletes (or retires) the participant
     log->info("exit {}", status);
+    if (hdds::participants_retired()) exit_skipping_teardown(status);
     return status;
   } catch (const ScenarioError& e) {
     log->error("{}", e.what());

@@ -349,14 +349,6 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
 }
 
 NodeRuntime::~NodeRuntime() {
-  quiesce();
-  status_.reset();
-  participant_.reset();
-}
-
-void NodeRuntime::quiesce() {
-  if (quiesced_) return;
-  quiesced_ = true;
   stop_free_running_.store(true);
   if (free_running_thread_.joinable()) free_running_thread_.join();
   status_->stop();
@@ -364,10 +356,8 @@ void NodeRuntime::quiesce() {
   // The listeners use status_ (a tick arriving now changes the state): no callback may run once it
   // is gone. Seen: a refused hil-monitor record crashed when the run's tick 0 came in meanwhile.
   participant_->close_readers();
-}
-
-bool NodeRuntime::exit_skipping_teardown_possible() const {
-  return !participant_->leaves_files_on_exit();
+  status_.reset();
+  participant_.reset();  // deleted, or retired (dds::retire_participants_on_destroy)
 }
 
 void NodeRuntime::check_clock_alive() {
@@ -861,6 +851,7 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
   if (const int status = parse_command_line(app, argc, argv); status >= 0) return status;
   auto log = make_logger(name, options.common.log_level, options.common.log_file);
   Shutdown::install();
+  dds::retire_participants_on_destroy();  // UDP only: end without announcing the removal
   int status = kExitFailure;
   std::unique_ptr<NodeRuntime> runtime;
   std::shared_ptr<void> node;
@@ -888,17 +879,10 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
   }
   if (runtime && node) runtime->run_end_hook();  // a failure after the node existed: safe state too
   exit_if_teardown_hangs(status);
-  if (runtime && runtime->exit_skipping_teardown_possible()) {
-    // UDP only: the last samples (the final status, the safe state) delivered, the process ends
-    // without deleting its participant (exit_skipping_teardown says why).
-    runtime->quiesce();
-    runtime->participant().wait_writers_delivered(std::chrono::milliseconds(500));
-    log->info("exit {}", status);
-    exit_skipping_teardown(status);
-  }
-  runtime.reset();  // deletes the participant and its endpoints: no callback runs after this
+  runtime.reset();  // deletes (or retires) the participant: no callback runs after this
   node.reset();
   log->info("exit {}", status);
+  if (dds::participants_retired()) exit_skipping_teardown(status);
   return status;
 }
 

@@ -410,6 +410,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   if (const int status = common::parse_command_line(app, argc, argv); status >= 0) return status;
+  // UDP only: the recorder's participant is retired, not deleted, and the process ends without
+  // announcing its removal (hil::common::exit_skipping_teardown says why).
+  common::dds::retire_participants_on_destroy();
   opt.rtf_given = rtf_option->count() > 0;
   if (const std::string error = common::check_realtime_options(opt.realtime, opt.rtf_given);
       !error.empty()) {
@@ -892,14 +895,7 @@ int main(int argc, char** argv) {
     recorder_rejected = recorder->rejected();
   }
   const std::uint64_t run_id = runtime ? runtime->run_id() : 0;
-  // UDP only: the recorder's participant is not deleted, the process ends without it (below;
-  // hil::common::exit_skipping_teardown says why). Otherwise a clean delete removes its files.
-  if (runtime && runtime->exit_skipping_teardown_possible()) {
-    runtime->quiesce();
-    runtime->participant().wait_writers_delivered(std::chrono::milliseconds(500));
-  } else {
-    runtime.reset();
-  }
+  runtime.reset();  // deleted, or retired over UDP (the process then ends with _Exit, below)
   const long recorder_rss_kb = common::peak_rss_kb();
   // hil-run's own threads (the recorder, the supervision): the recorder's wake-ups, roughly.
   rusage recorder_usage{};
@@ -1047,6 +1043,6 @@ int main(int argc, char** argv) {
   print_summary(m);
   std::printf("%-28s %s\n", "run folder", run_dir.c_str());
   std::fflush(stdout);
-  if (runtime) common::exit_skipping_teardown(exit_status);
+  if (common::dds::participants_retired()) common::exit_skipping_teardown(exit_status);
   return exit_status;
 }

@@ -655,11 +655,8 @@ int main(int argc, char** argv) {
   Shutdown::install();
   // A monitor comes and goes while runs go on: over UDP its participant is retired, not deleted,
   // and the process ends without announcing its removal to the run's processes
-  // (hil::common::exit_skipping_teardown says why). With --shm only a clean delete removes its
-  // /dev/shm files.
-  const bool shared_memory =
-      hdds::transport_from(options.common, options.transport_extras).shared_memory;
-  if (!shared_memory) hdds::retire_participants_on_destroy();
+  // (hil::common::exit_skipping_teardown says why).
+  hdds::retire_participants_on_destroy();
   const int status = [&]() -> int {
     try {
       for (const auto& command : more) {
@@ -676,6 +673,6 @@ int main(int argc, char** argv) {
       return kExitFailure;
     }
   }();
-  if (!shared_memory) exit_skipping_teardown(status);
+  if (hdds::participants_retired()) exit_skipping_teardown(status);
   return status;
 }

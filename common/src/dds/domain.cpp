@@ -51,13 +51,13 @@ namespace {
 // Byte 0 of the file guards the turn (bytes 1..15, text); byte kIdLockBase + id holds id.
 constexpr off_t kIdLockBase = 64;
 
-bool ofd_lock(int fd, off_t byte, bool wait) {
+bool ofd_try_lock(int fd, off_t byte) {
   struct flock lock {};
   lock.l_type = F_WRLCK;
   lock.l_whence = SEEK_SET;
   lock.l_start = byte;
   lock.l_len = 1;
-  return ::fcntl(fd, wait ? F_OFD_SETLKW : F_OFD_SETLK, &lock) == 0;
+  return ::fcntl(fd, F_OFD_SETLK, &lock) == 0;
 }
 
 void ofd_unlock(int fd, off_t byte) {
@@ -93,7 +93,7 @@ std::unique_ptr<ParticipantIdLease> lease_participant_id(int domain, int ids) {
   // The turn's lock is held for microseconds; a holder that is stopped (SIGSTOP) must not stall
   // this process, so the wait is bounded and Fast DDS picks the id after it.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  while (!ofd_lock(fd, 0, false)) {
+  while (!ofd_try_lock(fd, 0)) {
     if ((errno != EAGAIN && errno != EACCES) || std::chrono::steady_clock::now() > deadline) {
       ::close(fd);
       return nullptr;
@@ -107,7 +107,7 @@ std::unique_ptr<ParticipantIdLease> lease_participant_id(int domain, int ids) {
   int taken = -1;
   for (int i = 0; i < ids && taken < 0; ++i) {
     const int id = (next + i) % ids;
-    if (ofd_lock(fd, kIdLockBase + id, false)) taken = id;
+    if (ofd_try_lock(fd, kIdLockBase + id)) taken = id;
   }
   if (taken >= 0) {
     const std::string turn = std::to_string((taken + 1) % ids);

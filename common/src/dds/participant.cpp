@@ -111,10 +111,15 @@ bool Participant::ReaderBook::is_reliable(const eprosima::fastrtps::rtps::GUID_t
 
 namespace {
 std::atomic<bool> g_retire_on_destroy{false};
+std::atomic<bool> g_retired_any{false};
 }  // namespace
 
 void retire_participants_on_destroy() {
   g_retire_on_destroy.store(true);
+}
+
+bool participants_retired() {
+  return g_retired_any.load();
 }
 
 Participant::~Participant() {
@@ -136,6 +141,7 @@ void Participant::retire() noexcept {
   }
   participant_->set_listener(nullptr);
   participant_ = nullptr;  // left to the process's end (exit_skipping_teardown)
+  g_retired_any.store(true);
 }
 
 bool Participant::data_sharing_allowed() const {

@@ -169,12 +169,6 @@ class NodeRuntime {
 
   const std::string& name() const { return name_; }
   dds::Participant& participant() { return *participant_; }
-  // Stops the free-running loop and the heartbeat, publishes the final status and deletes the
-  // readers (no callback runs after it). The destructor calls it; so does a process that ends
-  // without deleting its participant. Idempotent.
-  void quiesce();
-  // True if the process may end without deleting the participant (UDP only: nothing left behind).
-  bool exit_skipping_teardown_possible() const;
   spdlog::logger& log() { return *log_; }
 
   // Waits (bounded) for the run configuration. If the node was given --scenario, the
@@ -344,7 +338,6 @@ class NodeRuntime {
   std::atomic<std::uint64_t> run_id_{0};
 
   std::unique_ptr<StatusPublisher> status_;
-  bool quiesced_ = false;
   std::atomic<std::uint64_t> last_step_{0};
   std::atomic<std::uint64_t> rejected_{0};
   std::atomic<std::int64_t> clock_seen_ns_{0};  // monotonic ns of the clock's last heartbeat

@@ -62,9 +62,9 @@ void exit_if_teardown_hangs(int exit_code,
                             std::chrono::milliseconds limit = std::chrono::seconds(5));
 
 // Ends the process now with `exit_code`: flushes every spdlog logger and stdio, then _Exit, so no
-// destructor runs and no DDS participant is deleted. For a process whose participants leave
-// nothing behind (UDP only: dds::Participant::leaves_files_on_exit() false), once its last
-// samples are delivered. Why: deleting a participant announces its removal, and Fast DDS 2.9.1
+// destructor runs and no DDS participant is deleted. For a process whose participants were
+// retired (dds::retire_participants_on_destroy, UDP only: nothing is left behind), once they
+// are. Why: deleting a participant announces its removal, and Fast DDS 2.9.1
 // can abort on an assertion when a peer's removal and that peer's lease timer meet
 // (PDP::check_remote_participant_liveliness, seen in the exiting controller of a clean run):
 // without the announcement, peers drop the proxy when its lease expires, on the timer's own

@@ -29,9 +29,13 @@ namespace hil::common::dds {
 // when it is destroyed instead of deleted: its readers are deleted (no callback runs after the
 // destructor), its listeners detached, its writers' samples waited for (bounded), and the DDS
 // participant itself stays until the process ends with hil::common::exit_skipping_teardown, so
-// its removal is never announced (that function says why). For a process whose participants live
-// until it exits (hil-monitor); it must then end with exit_skipping_teardown.
+// its removal is never announced (that function says why). Every executable of the run and
+// hil-monitor call it first thing; a process that does must end with
+//   if (participants_retired()) exit_skipping_teardown(status);
+// (a participant with shared memory is still deleted: only that removes its /dev/shm files).
 void retire_participants_on_destroy();
+// True once a Participant of this process was retired (its DDS participant still exists).
+bool participants_retired();
 
 class Participant {
  public:
@@ -68,14 +72,6 @@ class Participant {
   // state it is about to destroy before the participant (its status publisher, say).
   void close_readers() noexcept;
 
-  // True if only a clean delete of this participant leaves /dev/shm as it found it: it uses the
-  // shared-memory transport or data-sharing. False for UDP only: its process may end without
-  // deleting it (hil::common::exit_skipping_teardown), the kernel closes its sockets.
-  bool leaves_files_on_exit() const;
-  // Waits, at most `timeout` in all, until every writer's samples are acknowledged by its matched
-  // reliable readers (what a clean delete's writer linger would have sent). False if some are not.
-  bool wait_writers_delivered(std::chrono::milliseconds timeout);
-
   int domain_id() const { return domain_id_; }
   const std::string& name() const { return name_; }
   const TransportOptions& transport() const { return transport_; }
@@ -97,7 +93,14 @@ class Participant {
                                                     const QosPreset& qos, WakeMode wake,
                                                     detail::ReaderCore::DataHook on_data);
   void destroy() noexcept;
-  void retire() noexcept;                 // see retire_participants_on_destroy()
+  void retire() noexcept;  // see retire_participants_on_destroy()
+  // True if only a clean delete of this participant leaves /dev/shm as it found it: it uses the
+  // shared-memory transport (and so maybe data-sharing). False for UDP only: it may be retired,
+  // the kernel closes its sockets when the process ends.
+  bool leaves_files_on_exit() const;
+  // Waits, at most `timeout` in all, until every writer's samples are acknowledged by its matched
+  // reliable readers (what a clean delete's writer linger would have sent). False if some are not.
+  bool wait_writers_delivered(std::chrono::milliseconds timeout);
   void delete_readers_locked() noexcept;  // with mutex_ held
 
   // Remote readers as discovery announced them: reliable or not (for
