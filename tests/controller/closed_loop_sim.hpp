@@ -3,7 +3,7 @@
 // A tiny closed-loop simulation for the controller tests: eq (1) of Lv et al. (2016) integrated
 // by RK4 with the elevator held over each control period, written here so the controller tests
 // do not depend on the plant library. Coefficients: the substitute transport aircraft of
-// PAPER-NOTES, in the project's nose-up-positive elevator convention (f3 > 0).
+// docs/plant.md, in the project's nose-up-positive elevator convention (f3 > 0).
 
 #include <algorithm>
 #include <array>

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks of the oracle model itself against numbers stated by the paper, PAPER-NOTES and the
+"""Checks of the oracle model itself against numbers stated by the paper, the reference coefficients and the
 project's docs (not against the C++): the substitute aircraft's f0..f6, trim and short period
 (docs/plant.md tables), RK4's order, std::mt19937_64's standard check value, the noise RMS, the
 Nussbaum gain, the RBF node layout, and the actuator examples of docs/actuator.md.
@@ -59,13 +59,13 @@ def main(argv):
 
     a = stevens_transport_si()
     f = plt.coefficients(a)
-    # docs/plant.md "Derived coefficients" (6 printed decimals) and PAPER-NOTES (3 decimals).
+    # docs/plant.md "Derived coefficients" (6 printed decimals) and the reference values (3 decimals).
     table = {"f0": -0.144789, "f1": -0.353053, "f2": -0.730029, "f3": 0.530930, "f4": 0.140095,
              "f5": 0.594214, "f6": -0.118165}
     notes = {"f0": -0.145, "f1": -0.353, "f2": -0.730, "f3": 0.531, "f4": 0.140, "f5": 0.594,
              "f6": -0.118}
     for k in table:
-        check("coefficient %s = %.6f (docs/plant.md %.6f, PAPER-NOTES %.3f)" %
+        check("coefficient %s = %.6f (docs/plant.md %.6f, reference %.3f)" %
               (k, f[k], table[k], notes[k]),
               abs(f[k] - table[k]) <= 5e-7 and abs(f[k] - notes[k]) <= 5e-4)
     a_ted = dict(a, elevator_sign="trailing-edge-down-positive")

@@ -112,7 +112,7 @@ TEST(plant_coefficients, UnitConversionsAreTheExactFactors) {
   EXPECT_DOUBLE_EQ(a.cm0, -0.25);  // flaps down -0.20 plus the gear increment -0.05
 }
 
-// PAPER-NOTES.md quotes f0..f6 to three decimals. Tolerance 5e-4 (+ a hair for the binary
+// The reference values (docs/plant.md, "Derived coefficients") give f0..f6 to three decimals. Tolerance 5e-4 (+ a hair for the binary
 // representation of the printed value) is half a unit in the last printed place: the numbers must
 // round to what the notes print, no looser.
 TEST(plant_coefficients, StevensTransportMatchesPaperNotes) {

@@ -26,7 +26,7 @@ TEST(plant_trim, ResidualIsZero) {
   }
 }
 
-// PAPER-NOTES.md: alpha ~ 2.1 deg, delta ~ -18.5 deg (trailing edge down positive) at gamma = 0.
+// docs/paper-reproduction.md: alpha ~ 2.1 deg, delta ~ -18.5 deg (trailing edge down positive) at gamma = 0.
 TEST(plant_trim, StevensTransportLevelTrimMatchesNotes) {
   AircraftData a = stevens_medium_transport();
   const Trim nose_up = trim(compute_coefficients(a), 0.0);

@@ -10,7 +10,7 @@ namespace hil::plant {
 //    With the usual Cm_delta < 0 this makes f3 > 0.
 //  - kTrailingEdgeDownPositive: the aerodynamicist's convention in which Cm_delta is published;
 //    positive delta is trailing edge down (nose-down moment), so f3 < 0.
-// The choice matters to a Nussbaum-gain controller in a sampled loop (see PAPER-NOTES.md), so it
+// The choice matters to a Nussbaum-gain controller in a sampled loop (docs/conventions.md), so it
 // is explicit data rather than folded silently into Cm_delta.
 enum class ElevatorSign { kNoseUpPositive, kTrailingEdgeDownPositive };
 
@@ -52,7 +52,8 @@ inline constexpr double kDegreesPerRadian = 180.0 / kPi;
 
 // Medium transport aircraft of Stevens, Lewis and Johnson, "Aircraft Control and Simulation:
 // Dynamics, Controls Design, and Autonomous Systems", 3rd ed., Wiley 2015 (transport model), as
-// summarised in the project brief's PAPER-NOTES.md, flaps and gear down (airdrop configuration):
+// the published substitute for the paper's aircraft (docs/plant.md), flaps and gear down (airdrop
+// configuration):
 //   S = 2170 ft^2, c = 17.5 ft, m = 5.0e3 slug, I_yy = 4.1e6 slug ft^2,
 //   C_L_alpha = 0.085 /deg, C_m_alpha = -0.022 /deg, C_m_delta_e = -0.016 /deg (trailing edge
 //   down positive), C_m_q = -16 /rad (non-dimensional, per rad of q c/(2V)),
@@ -63,7 +64,7 @@ inline constexpr double kDegreesPerRadian = 180.0 / kPi;
 //     -0.116 s^-2). Flaps + gear down is the airdrop configuration.
 //   - Flight condition V = 70 m/s (inside the 62-77 m/s airdrop speed band quoted by the paper's
 //     group), rho = 1.222 kg/m^3 (sea level, ~15 degC), so qbar = 0.5 rho V^2 = 2993.9 Pa.
-//   - T = 95.7 kN, the trim thrust of PAPER-NOTES.md (about 36 % of the 6.0e4 lbf = 266.9 kN static
+//   - T = 95.7 kN, the reference trim thrust (docs/plant.md; about 36 % of the 6.0e4 lbf = 266.9 kN static
 //     thrust). Eq (1) holds V constant, so T is not fixed by trim() here; it only enters f5.
 //   - elevator_sign = kNoseUpPositive (f3 > 0), the convention the project uses.
 // Conversions: see namespace units (ft = 0.3048 m, slug = 14.593902937 kg,

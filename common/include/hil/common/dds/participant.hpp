@@ -105,7 +105,7 @@ class Participant {
 
   // Remote readers as discovery announced them: reliable or not (for
   // Writer::matched_reliable_count). Discovery callbacks only: the status mask is empty, so no
-  // entity status is routed here (DDS-NOTES: Fast DDS 2.9.1 routing bug).
+  // entity status is routed here (Fast DDS 2.9.1's listener routing bug).
   class ReaderBook final : public eprosima::fastdds::dds::DomainParticipantListener {
    public:
     void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant* participant,
