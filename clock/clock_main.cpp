@@ -286,6 +286,7 @@ class ClockNode : public hil::clock::ClockTransport {
     config.real_time_factor(options_.rtf);
     for (const auto& name : options_.required) config.required().push_back(name);
     for (const auto& name : core_->acknowledging()) config.acknowledging().push_back(name);
+    config.grant_window(static_cast<std::uint32_t>(core_->window()));
     config_writer_.write(config);
     log_->info("run {}: scenario {} ({}), required: {}", run_id_, scenario_.name,
                config.scenario_digest().to_string(), join(options_.required));

@@ -61,19 +61,27 @@ ClockCore::ClockCore(ClockSettings settings, ClockTransport& transport,
   for (std::size_t i = 0; i < settings_.free_running.size(); ++i)
     rig_index_[settings_.free_running[i]] = i;
   rig_peers_.resize(settings_.free_running.size());
+  window_ =
+      (settings_.realtime || settings_.rtf > 0) ? 1 : std::max<std::int64_t>(1, settings_.window);
   // Acks come from the ends of the step's causal chain (docs/lockstep.md): the plant (its ack of
   // k follows u_k and delta_k) and the recorders (hil-run's, and any extra participant such as
   // hil-monitor record --barrier: nothing else follows from their completion); without a plant
-  // in the barrier, from everyone. Real time: everyone, so the clock can tell who overran.
+  // in the barrier, from everyone. With a window (W >= 2) and hil-run's recorder in the barrier,
+  // not from the plant either: the recorder acks k once it also holds state k + 1, which says the
+  // plant finished k, so the plant's ack would tell the clock nothing new (one delivery and one
+  // clock wake-up less per step; with W = 1 the plant's own ack is the shorter path to the next
+  // tick). Real time: everyone, so the clock can tell who overran.
   for (const auto& name : required) {
     if (name != kActuator && name != kController) acknowledging_.push_back(name);
   }
-  if (settings_.realtime || !contains(acknowledging_, kPlant)) acknowledging_ = required;
+  if (settings_.realtime || !contains(acknowledging_, kPlant)) {
+    acknowledging_ = required;
+  } else if (window_ >= 2 && contains(required, kRecorder)) {
+    acknowledging_.erase(std::find(acknowledging_.begin(), acknowledging_.end(), kPlant));
+  }
   for (const auto& name : acknowledging_) acknowledging_index_.push_back(index_.at(name));
   peers_.resize(required.size());
   last_acked_.assign(required.size(), -1);
-  window_ =
-      (settings_.realtime || settings_.rtf > 0) ? 1 : std::max<std::int64_t>(1, settings_.window);
   ack_arrivals_.assign(required.size(), std::vector<AckArrival>(kAckHistory));
   tick_records_.assign(kAckHistory, TickRecord{});
   // One more slot than participants: the clock's own, for a tick it published late.

@@ -725,6 +725,7 @@ void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleIn
   }
   switch (tick.kind()) {
     case hil::TICK_STEP:
+      note_granted(tick.stamp().step());
       if (tick.stamp().step() == 0 && apply(LifecycleEvent::kStarted).changed()) {
         input_watch_from_ns_.store(monotonic_ns());
       }
@@ -750,6 +751,12 @@ void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
   last_step_.store(step);
   if (realtime()) compute_.add(compute_ns);
   if (!acknowledging_) return;
+  // Acks are cumulative ("done through k"). The clock grants again once every acknowledging
+  // participant is at least g - floor(W/2), so only the steps from there on are acked: the one the
+  // grant waits for is among them whatever grant this node holds (it holds g' <= g, and k >=
+  // g' - floor(W/2) includes k = g - floor(W/2)); a failed step is always reported.
+  const std::uint64_t half_window = run_config_.grant_window() / 2;
+  if (ok && half_window > 0 && !realtime() && step + half_window < latest_grant_.load()) return;
   hil::StepAck a;
   a.stamp().run_id(run_id_.load());
   a.stamp().step(step);

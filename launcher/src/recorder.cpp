@@ -130,7 +130,8 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
   const std::uint64_t step = stamp.step();
   const std::uint64_t next = next_step_.load();
   if (step >= steps_ && step < steps_ + kWindow) {
-    return nullptr;  // e.g. the plant's state after the last step: in flight, used by nobody
+    // e.g. the plant's state after the last step (real time): in flight, used by nobody
+    return nullptr;
   }
   // One writer per topic: the first that delivered a sample of this run. Another writer on the same
   // topic (a stray process, an injected sample) is rejected, whatever it says.
@@ -168,10 +169,29 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
     return nullptr;
   }
   slot.mask |= bit;
+  if (topic == kState) {
+    state_through_ = std::max(state_through_, static_cast<std::int64_t>(step));
+  } else {
+    runtime_.note_granted(step);  // the actuator or controller computed it: it was granted
+  }
   return &slot;
 }
 
 void Recorder::complete_steps() {
+  record_complete_steps();
+  if (!await_plant_) return;  // every recorded step was acknowledged as it was written
+  // Done through k: row k written and state k + 1 here (cumulative: only the latest is sent). The
+  // plant integrates nothing in the last step (no state N): once every row is written, the run is.
+  const auto recorded = static_cast<std::int64_t>(next_step_.load());
+  const std::int64_t through = recorded == static_cast<std::int64_t>(steps_)
+                                   ? recorded - 1
+                                   : std::min(recorded - 1, state_through_ - 1);
+  if (through <= acked_through_) return;
+  acked_through_ = through;
+  runtime_.ack(static_cast<std::uint64_t>(through), last_write_ns_);
+}
+
+void Recorder::record_complete_steps() {
   unsigned stepped = 0, rigs = 0;  // topics used by step, and rigs' topics used as the latest
   for (unsigned topic = 0; topic < kTopicCount; ++topic)
     (rig_topic_[topic] ? rigs : stepped) |= 1u << topic;
@@ -243,7 +263,8 @@ void Recorder::complete_steps() {
     next_step_.store(k + 1);
     last_step_ns_.store(common::monotonic_ns());
     runtime_.set_last_step(k);
-    runtime_.ack(k, common::monotonic_ns() - start_ns);
+    last_write_ns_ = common::monotonic_ns() - start_ns;
+    if (!await_plant_) runtime_.ack(k, last_write_ns_);
   }
 }
 
@@ -334,6 +355,14 @@ int Recorder::run(std::string& error) {
     rig_topic_[kState] = runtime_.free_running(common::names::kPlant);
     rig_topic_[kOutput] = runtime_.free_running(common::names::kActuator);
     rig_topic_[kDiagnostics] = runtime_.free_running(common::names::kController);
+    // Lockstep with a grant window: the plant does not acknowledge (RunConfig.acknowledging), so
+    // this recorder's ack of k also says the plant finished step k: it waits for state k + 1.
+    bool plant_required = false, plant_acknowledges = false;
+    for (const auto& who : runtime_.run_config().required())
+      plant_required = plant_required || who.to_string() == common::names::kPlant;
+    for (const auto& who : runtime_.run_config().acknowledging())
+      plant_acknowledges = plant_acknowledges || who.to_string() == common::names::kPlant;
+    await_plant_ = plant_required && !plant_acknowledges && !runtime_.realtime();
   } catch (const common::RunRefused& e) {
     error = e.what();
     return common::kExitUsage;

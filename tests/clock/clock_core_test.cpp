@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <csignal>
 #include <deque>
+#include <limits>
 #include <map>
 #include <set>
 #include <string>
@@ -123,7 +124,8 @@ struct FakePeer {
 
 class Harness {
  public:
-  explicit Harness(ClockSettings settings) : transport(env), settings_(std::move(settings)) {
+  explicit Harness(ClockSettings settings)
+      : transport(env), window_(settings.window), settings_(std::move(settings)) {
     settings_.run_id = kRunId;
     for (const auto& name : settings_.required) peers.push_back({name});
     env.world = [this] { act(); };
@@ -181,6 +183,10 @@ class Harness {
         if (p.acked >= granted_) continue;
         if (p.stall_from >= 0 && p.acked + 1 >= p.stall_from) continue;
         ++p.acked;
+        // Cumulative acks (NodeRuntime::ack): a step below the known grant - floor(W/2) is done
+        // but not published.
+        if (cumulative && p.acked + window_ / 2 < granted_) continue;
+        ++acks_sent;
         ack(p.name, static_cast<std::uint64_t>(p.acked));
         // The core may have granted more while handling the ack.
         for (const auto& t : transport.ticks)
@@ -188,6 +194,13 @@ class Harness {
             granted_ = std::max<std::int64_t>(granted_, static_cast<std::int64_t>(t.step));
       }
     }
+  }
+
+  // The last step every acknowledging participant acknowledged, as the fake participants know it.
+  std::int64_t completed() {
+    std::int64_t c = std::numeric_limits<std::int64_t>::max();
+    for (const auto& name : core().acknowledging()) c = std::min(c, peer(name).acked);
+    return c;
   }
 
   void ack(const std::string& name, std::uint64_t step, bool ok = true,
@@ -206,8 +219,11 @@ class Harness {
   FakeTransport transport;
   std::vector<FakePeer> peers;
   int steps_per_wake = 1000;
+  bool cumulative = false;
+  int acks_sent = 0;
 
  private:
+  const std::int64_t window_;
   ClockSettings settings_;
   std::unique_ptr<ClockCore> core_;
   std::int64_t granted_ = -1;
@@ -226,9 +242,17 @@ ClockSettings lockstep(std::uint64_t steps, std::int64_t window) {
   return s;
 }
 
+// With a window and the recorder, the recorder alone (its ack of k waits for state k + 1); with
+// W = 1, the plant too (its ack is the shorter path to the next tick); without the plant, everyone.
 TEST(ClockCoreLockstep, AcknowledgingAreTheEndsOfTheChain) {
   Harness h(lockstep(10, 4));
-  EXPECT_EQ(h.core().acknowledging(), (std::vector<std::string>{"plant", "recorder"}));
+  EXPECT_EQ(h.core().acknowledging(), (std::vector<std::string>{"recorder"}));
+  Harness h1(lockstep(10, 1));
+  EXPECT_EQ(h1.core().acknowledging(), (std::vector<std::string>{"plant", "recorder"}));
+  ClockSettings no_recorder = lockstep(10, 4);
+  no_recorder.required = {"actuator", "controller", "plant"};
+  Harness h3(no_recorder);
+  EXPECT_EQ(h3.core().acknowledging(), (std::vector<std::string>{"plant"}));
   ClockSettings no_plant = lockstep(10, 4);
   no_plant.required = {"actuator", "controller"};
   Harness h2(no_plant);
@@ -243,7 +267,7 @@ TEST(ClockCoreLockstep, WindowOneTicksEachStepAfterTheLastCompleted) {
   std::vector<std::uint64_t> order;
   h.transport.on_tick = [&](const Tick& t) {
     if (t.kind != TickKind::kStep) return;
-    completed = std::min(h.peer("plant").acked, h.peer("recorder").acked);
+    completed = h.completed();
     EXPECT_EQ(static_cast<std::int64_t>(t.step), completed + 1) << "tick " << t.step;
     order.push_back(t.step);
   };
@@ -264,7 +288,7 @@ TEST(ClockCoreLockstep, WindowFourGrantsAheadAndHalvesTheTicks) {
   h.steps_per_wake = 1;
   h.transport.on_tick = [&](const Tick& t) {
     if (t.kind != TickKind::kStep) return;
-    const std::int64_t completed = std::min(h.peer("plant").acked, h.peer("recorder").acked);
+    const std::int64_t completed = h.completed();
     EXPECT_LE(static_cast<std::int64_t>(t.step), completed + window) << "tick " << t.step;
     EXPECT_LE(t.step, 99u);
   };
@@ -277,13 +301,34 @@ TEST(ClockCoreLockstep, WindowFourGrantsAheadAndHalvesTheTicks) {
   for (std::size_t i = 1; i < steps.size(); ++i) EXPECT_GT(steps[i].step, steps[i - 1].step);
   // About one tick per two steps (0, 3, 5, 7, ..., 99).
   EXPECT_EQ(steps.size(), 50u);
-  EXPECT_EQ(h.peer("plant").acked, 99);
   EXPECT_EQ(h.peer("recorder").acked, 99);
 }
 
+// Cumulative acks (only k >= g - floor(W/2) published) keep every window moving to the end, for
+// every W, with fewer acks than steps and the same grants as an ack per step.
+TEST(ClockCoreLockstep, CumulativeAcksKeepTheWindowMoving) {
+  for (const std::int64_t window : {2, 3, 4, 5, 6}) {
+    Harness h(lockstep(200, window));
+    h.steps_per_wake = 1;
+    h.cumulative = true;
+    EXPECT_EQ(h.core().run(), 0) << "W = " << window << ": " << h.core().abort_reason();
+    EXPECT_EQ(h.transport.steps().back().step, 199u) << "W = " << window;
+    // From W = 4 on, the half window spans two steps: about one ack in two.
+    if (window >= 4) {
+      EXPECT_LE(h.acks_sent, 120) << "W = " << window;
+    }
+    // And the window still slides as with an ack per step: the grant waits for k = g - floor(W/2),
+    // never for the end of the window.
+    Harness every(lockstep(200, window));
+    every.steps_per_wake = 1;
+    EXPECT_EQ(every.core().run(), 0);
+    EXPECT_EQ(h.transport.steps().size(), every.transport.steps().size()) << "W = " << window;
+  }
+}
+
 TEST(ClockCoreLockstep, AcksOutsideTheGrantOrOfAnotherRunAreNotCounted) {
-  Harness h(lockstep(20, 1));
-  h.env.world = nullptr;  // no automatic participants: this test sends everything itself
+  Harness h(lockstep(20, 1));  // plant and recorder acknowledge
+  h.env.world = nullptr;       // no automatic participants: this test sends everything itself
   h.core().start();
   ASSERT_EQ(h.transport.steps().size(), 1u);  // tick 0
   h.ack("plant", 0, true, /*run_id=*/7);      // another run
@@ -332,7 +377,7 @@ TEST(ClockCoreLockstep, PauseStopsTheGrantsAndResumeContinues) {
   EXPECT_GE(resume->at_ns, t_resume);
   for (auto it = pause; it != resume; ++it) EXPECT_NE(it->kind, TickKind::kStep);
   EXPECT_EQ(h.transport.steps().back().step, 399u);
-  EXPECT_EQ(h.peer("plant").acked, 399);
+  EXPECT_EQ(h.peer("recorder").acked, 399);
 }
 
 // --rtf 1: step k is granted no earlier than k dt after the start, one step at a time.
@@ -364,7 +409,7 @@ TEST(ClockCoreLockstep, ADeadParticipantIsLostNamingItsProcess) {
   Harness h(lockstep(100000, 4));
   h.steps_per_wake = 1;
   h.env.world = [&] {
-    if (h.peer("plant").acked == 20) h.peer("actuator").alive = false;
+    if (h.peer("recorder").acked == 20) h.peer("actuator").alive = false;
     h.act();
   };
   EXPECT_EQ(h.core().run(), 1);
@@ -377,7 +422,7 @@ TEST(ClockCoreLockstep, AnErrorStatusAbortsTheRun) {
   Harness h(lockstep(100000, 4));
   h.env.world = [&] {
     h.act();
-    if (h.peer("plant").acked > 50) {
+    if (h.peer("recorder").acked > 50) {
       PeerStatus s;
       s.name = "controller";
       s.run_id = Harness::kRunId;

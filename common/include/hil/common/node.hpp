@@ -207,8 +207,11 @@ class NodeRuntime {
   // Call before READY. With every_step = false only TICK_STEP 0 (the start, from hil/clock/control)
   // reaches `on_tick`.
   void subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick, bool every_step = true);
-  // Publishes "step k done" (topic hil/clock/ack) if this node is in RunConfig.acknowledging; the
-  // others' completion is implied by causality (docs/lockstep.md), so they publish nothing.
+  // Publishes "done through step k" (topic hil/clock/ack) if this node is in
+  // RunConfig.acknowledging; the others' completion is implied by causality (docs/lockstep.md), so
+  // they publish nothing. Acks are cumulative: in lockstep with a grant window W >= 2, a step k
+  // below g - floor(W/2) (g: the highest grant this node knows) is not published, the clock
+  // waiting for none of them.
   void ack(std::uint64_t step, std::int64_t compute_ns, bool ok = true);
 
   // The participant's lifecycle (hil/common/lifecycle.hpp): every change of state goes through
@@ -250,6 +253,14 @@ class NodeRuntime {
   bool known_writer(const char* topic, const dds::SampleInfo& info);
   // Waits (bounded) until the status readers acknowledged the last status sample.
   void wait_status_delivered(std::chrono::milliseconds timeout);
+  // A sample of step `step` came from a participant that computes only granted steps (the actuator,
+  // the controller): the grant is at least `step`. A node that does not read every tick learns the
+  // grant this way, for its cumulative acks (ack()).
+  void note_granted(std::uint64_t step) {
+    std::uint64_t known = latest_grant_.load();
+    while (step > known && !latest_grant_.compare_exchange_weak(known, step)) {
+    }
+  }
   void set_last_step(std::uint64_t step) { last_step_.store(step); }
   void count_rejected() { rejected_.fetch_add(1); }
   std::uint64_t rejected() const { return rejected_.load(); }
@@ -339,6 +350,7 @@ class NodeRuntime {
 
   std::unique_ptr<StatusPublisher> status_;
   std::atomic<std::uint64_t> last_step_{0};
+  std::atomic<std::uint64_t> latest_grant_{0};  // the highest TICK_STEP of this run (its grant)
   std::atomic<std::uint64_t> rejected_{0};
   std::atomic<std::int64_t> clock_seen_ns_{0};  // monotonic ns of the clock's last heartbeat
 

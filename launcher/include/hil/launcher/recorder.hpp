@@ -140,7 +140,8 @@ class Recorder {
   // Checks run, writer and step; returns the slot to fill or nullptr (the sample is rejected). The
   // sample of a free-running rig's topic goes to latest_ instead (the returned slot).
   Slot* admit(Topic topic, const hil::StepStamp& stamp, const common::dds::SampleInfo& info);
-  void complete_steps();  // with mutex_ held
+  void complete_steps();         // with mutex_ held: records, then acknowledges
+  void record_complete_steps();  // with mutex_ held
   // Best-effort readers: gives up every step before `step` (with mutex_ held).
   void skip_to(std::uint64_t step);
   void on_status(const hil::ParticipantStatus& status);
@@ -165,6 +166,13 @@ class Recorder {
   std::atomic<std::uint64_t> missing_{0};
   // Best-effort readers: the latest step each topic delivered (-1: none yet).
   std::array<std::int64_t, kTopicCount> latest_step_{-1, -1, -1};
+  // Lockstep with a grant window (mutex_): the plant does not acknowledge, so this recorder's ack
+  // of k waits for state k + 1 (the plant finished k). The highest state step of this run's plant
+  // seen (the one after the last step included), and the last step acknowledged.
+  bool await_plant_ = false;
+  std::int64_t state_through_ = -1;
+  std::int64_t acked_through_ = -1;
+  std::int64_t last_write_ns_ = 0;  // how long writing the last row took (the ack's compute_ns)
   std::atomic<std::int64_t> tick0_ns_{0};
   std::atomic<std::int64_t> last_step_ns_{0};
   std::atomic<std::uint64_t> last_tick_{0};
