@@ -77,5 +77,8 @@ run() {  # run LABEL [hil-run / ticker args...]
       ratio($r.overruns.total; $before.overruns) + ", after " + ratio($r.overruns.total; $after.overruns) + ")"' \
     "$out/$label/metrics.json"
 }
-run plain
-run fifo-spin --rt-priority 50 --spin-us 200
+# A failed configuration (on a loaded machine a heartbeat can be missed) does not skip the next.
+status=0
+run plain || status=1
+run fifo-spin --rt-priority 50 --spin-us 200 || status=1
+exit $status
