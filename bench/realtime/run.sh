@@ -38,10 +38,11 @@ run() {  # run LABEL [hil-run / ticker args...]
   shift
   local ticker=("$@")
   local ref before after load
-  ref=$("$bin/hil-bench-timer" --duration-s "$duration" "${ticker[@]}")
+  # Called as `run ... || status=1`, where set -e does not apply: every step checks its own status.
+  ref=$("$bin/hil-bench-timer" --duration-s "$duration" "${ticker[@]}") || return 1
   # The floor right before and right after the run: the machine is shared, and two floors that
   # disagree say its load changed meanwhile (the ratio is then only as good as that agreement).
-  before=$(floor "$label.floor-before" "${ticker[@]}")
+  before=$(floor "$label.floor-before" "${ticker[@]}") || return 1
   load=$(cut -d' ' -f1-3 /proc/loadavg)
   unshare -n bash -c 'ip link set lo up; exec "$@"' bash "$bin/hil-run" \
     "$here/scenarios/example9-deadzone.toml" --mode realtime "${ticker[@]}" \
@@ -52,7 +53,7 @@ run() {  # run LABEL [hil-run / ticker args...]
     tail -n 5 "$out/$label.out" >&2
     return 1
   }
-  after=$(floor "$label.floor-after" "${ticker[@]}")
+  after=$(floor "$label.floor-after" "${ticker[@]}") || return 1
   jq -r --arg cfg "$label" --argjson ref "$ref" --argjson before "$before" --argjson after "$after" \
     --arg load "$load" '
     .realtime as $r |
