@@ -51,6 +51,8 @@ run() {  # run LABEL [hil-run / ticker args...]
     echo "$label: hil-run failed (exit $?):" >&2
     grep -E 'error|end  ' "$out/$label.out" | head -n 5 >&2
     tail -n 5 "$out/$label.out" >&2
+    jq -r '"  floor before \(.overruns) overruns of \(.judged) steps (\(.never_back) never back), load \(.load)"' \
+      <<<"$before" >&2
     return 1
   }
   after=$(floor "$label.floor-after" "${ticker[@]}") || return 1
