@@ -4,7 +4,7 @@
 #   hil-run      — the executable
 add_library(hil_launcher STATIC src/supervisor.cpp src/recorder.cpp)
 target_include_directories(hil_launcher PUBLIC include)
-target_link_libraries(hil_launcher PUBLIC hil::node hil::record hil::sim PRIVATE hil::warnings)
+target_link_libraries(hil_launcher PUBLIC hil::node hil::record hil::step PRIVATE hil::warnings)
 add_library(hil::launcher ALIAS hil_launcher)
 
 add_executable(hil-run src/hil_run_main.cpp)

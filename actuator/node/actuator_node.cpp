@@ -13,8 +13,7 @@
 #include "hil/ActuatorOutput.h"
 #include "hil/ActuatorOutputPubSubTypes.h"
 #include "hil/common/node.hpp"
-#include "hil/sim/delay_line.hpp"
-#include "hil/sim/in_process_runner.hpp"
+#include "hil/common/step.hpp"
 
 namespace {
 
@@ -163,8 +162,7 @@ class ActuatorNode {
 
   // delta of step k (stamped k, t_k = k dt) from the command u; publishes ActuatorOutput k.
   void compute(std::uint64_t k, double u_rad) {
-    const double delta =
-        chain_.step(command_link_.pass(u_rad), hil::sim::step_time_s(k, dt_ns_), dt_s_);
+    const double delta = chain_.step(command_link_.pass(u_rad), step_time_s(k, dt_ns_), dt_s_);
     hil::ActuatorOutput output;
     output.stamp().run_id(rt_.run_id());
     output.stamp().step(k);
@@ -183,7 +181,7 @@ class ActuatorNode {
 
   NodeRuntime& rt_;
   hil::actuator::Chain chain_;
-  hil::sim::DelayLine command_link_, output_link_;
+  DelayLine command_link_, output_link_;
   const std::int64_t dt_ns_;
   const double dt_s_;
   hdds::Writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_writer_;

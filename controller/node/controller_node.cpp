@@ -17,7 +17,7 @@
 #include "hil/Reference.h"
 #include "hil/ReferencePubSubTypes.h"
 #include "hil/common/node.hpp"
-#include "hil/sim/in_process_runner.hpp"
+#include "hil/common/step.hpp"
 
 namespace {
 
@@ -173,7 +173,7 @@ class ControllerNode {
     stamp.run_id(rt_.run_id());
     stamp.step(k);
     stamp.t_ns(static_cast<std::int64_t>(k) * dt_ns_);
-    const double t_s = hil::sim::step_time_s(k, dt_ns_);
+    const double t_s = step_time_s(k, dt_ns_);
     hil::controller::Measurement m{};
     m.t_s = t_s;
     m.gamma_rad = state.gamma_rad();

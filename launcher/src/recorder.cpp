@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "hil/sim/in_process_runner.hpp"
+#include "hil/common/step.hpp"
 
 namespace hil::launcher {
 namespace {
@@ -202,7 +202,7 @@ void Recorder::complete_steps() {
     const auto& output = rig_topic_[kOutput] ? latest_.output : slot.output;
     common::StepRecord& r = record_;
     r.step = k;
-    r.t_s = sim::step_time_s(k, dt_ns_);
+    r.t_s = common::step_time_s(k, dt_ns_);
     r.gamma_d_rad = diag.gamma_d_rad();
     r.gamma_rad = x.gamma_rad();
     r.theta_rad = x.theta_rad();

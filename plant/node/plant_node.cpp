@@ -20,7 +20,7 @@
 #include "hil/PlantState.h"
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/common/node.hpp"
-#include "hil/sim/in_process_runner.hpp"
+#include "hil/common/step.hpp"
 
 namespace {
 
@@ -120,7 +120,7 @@ class PlantNode {
  private:
   void publish_state(std::uint64_t step) {
     const hil::plant::State& x = plant_.state();
-    const double t_s = hil::sim::step_time_s(step, dt_ns_);
+    const double t_s = step_time_s(step, dt_ns_);
     hil::PlantState s;
     s.stamp().run_id(rt_.run_id());
     s.stamp().step(step);
@@ -165,8 +165,8 @@ class PlantNode {
 
   // One step of eq. (1) over [t_k, t_k + dt]; false (and the run fails) if the state ran away.
   bool integrate(std::uint64_t k, double delta_rad) {
-    plant_.step(hil::sim::step_time_s(k, dt_ns_), dt_s_, delta_rad);
-    if (hil::sim::plant_state_runaway(plant_.state())) {
+    plant_.step(step_time_s(k, dt_ns_), dt_s_, delta_rad);
+    if (hil::plant::state_runaway(plant_.state())) {
       ended_ = true;
       rt_.fail("diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k + 1));
       return false;

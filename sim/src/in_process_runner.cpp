@@ -1,19 +1,8 @@
 #include "hil/sim/in_process_runner.hpp"
 
-#include <cmath>
-#include "hil/sim/delay_line.hpp"
+#include "hil/common/step.hpp"
 
 namespace hil::sim {
-namespace {
-
-constexpr double kRunawayAngleRad = 3.14159265358979323846 / 2.0;
-
-}  // namespace
-
-bool plant_state_runaway(const plant::State& x) {
-  return !std::isfinite(x.gamma_rad) || !std::isfinite(x.theta_rad) || !std::isfinite(x.q_radps) ||
-         std::fabs(x.gamma_rad) > kRunawayAngleRad || std::fabs(x.theta_rad) > kRunawayAngleRad;
-}
 
 RunOutcome run_in_process(const common::Scenario& scenario,
                           const std::function<void(const common::StepRecord&)>& on_step,
@@ -21,8 +10,8 @@ RunOutcome run_in_process(const common::Scenario& scenario,
   plant::LongitudinalPlant plant = common::make_plant(scenario);
   actuator::Chain actuator = common::make_actuator(scenario);
   auto controller = common::make_controller(scenario);
-  DelayLine command_link(scenario.run.command_delay_steps);
-  DelayLine output_link(scenario.run.output_delay_steps);
+  common::DelayLine command_link(scenario.run.command_delay_steps);
+  common::DelayLine output_link(scenario.run.output_delay_steps);
   const plant::Disturbance d_w(scenario.d_w);
   const plant::Disturbance d_n(scenario.d_n);
 
@@ -37,9 +26,9 @@ RunOutcome run_in_process(const common::Scenario& scenario,
       outcome.end_reason = "interrupted";
       return outcome;
     }
-    const double t_s = step_time_s(k, dt_ns);
+    const double t_s = common::step_time_s(k, dt_ns);
     const plant::State x = plant.state();
-    if (plant_state_runaway(x)) {
+    if (plant::state_runaway(x)) {
       outcome.end_reason =
           "diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k);
       return outcome;

@@ -18,8 +18,8 @@
 #include <dds/version.h>
 
 #include "hil/common/scenario.hpp"
+#include "hil/common/step.hpp"
 #include "hil/cyclone/support.hpp"
-#include "hil/sim/in_process_runner.hpp"
 #include "hil_c/ActuatorOutput.h"
 #include "hil_c/ClockTick.h"
 #include "hil_c/ParticipantStatus.h"
@@ -457,7 +457,7 @@ class Plant {
 
   void publish_state(std::uint64_t step) {
     const plant::State& x = plant_->state();
-    const double t_s = sim::step_time_s(step, dt_ns_);
+    const double t_s = common::step_time_s(step, dt_ns_);
     hil_PlantState s;
     std::memset(&s, 0, sizeof s);
     s.stamp.run_id = run_id_;
@@ -487,9 +487,9 @@ class Plant {
     }
     const std::int64_t start = monotonic_ns();
     const std::uint64_t k = next_step_++;
-    plant_->step(sim::step_time_s(k, dt_ns_), dt_s_, output.delta_rad);
+    plant_->step(common::step_time_s(k, dt_ns_), dt_s_, output.delta_rad);
     if (k + 1 < steps_) {
-      if (sim::plant_state_runaway(plant_->state())) {
+      if (plant::state_runaway(plant_->state())) {
         fail("diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k + 1));
         return;
       }

@@ -1,5 +1,5 @@
 // The in-process runner: plant, actuator and controller cores stepped in one process with exactly
-// the per-step schedule of the distributed run (DESIGN "Per-step schedule"). It is the reference
+// the per-step schedule of the distributed run (docs/lockstep.md "One step"). It is the reference
 // every distributed run of a scenario must equal bit for bit.
 //
 // Step k (t_k = k * dt, computed from integer nanoseconds):
@@ -26,19 +26,11 @@ struct RunOutcome {
 };
 
 // Runs the scenario; calls `on_step` once per completed step, in order. `should_stop` is polled
-// every step (an interrupt). A non-finite or runaway plant state (|gamma| or |theta| > 90 deg) ends
-// the run with complete = false and the reason.
+// every step (an interrupt). A non-finite or runaway plant state (|gamma| or |theta| > 90 deg,
+// plant::state_runaway, the plant nodes' test too) ends the run with complete = false and the
+// reason. t_k and the link delays are hil/common/step.hpp's, which the nodes use.
 RunOutcome run_in_process(const common::Scenario& scenario,
                           const std::function<void(const common::StepRecord&)>& on_step,
                           const std::function<bool()>& should_stop = {});
-
-// The run ends as diverged when the plant state is non-finite or |gamma| or |theta| > 90 deg; the
-// plant node uses the same test.
-bool plant_state_runaway(const plant::State& x);
-
-// t_k in seconds from integer nanoseconds, the same conversion every node uses.
-inline double step_time_s(std::uint64_t step, std::int64_t dt_ns) {
-  return static_cast<double>(static_cast<std::int64_t>(step) * dt_ns) * 1e-9;
-}
 
 }  // namespace hil::sim
