@@ -27,6 +27,13 @@ std::string names::check(const std::string& name) {
   return "";
 }
 
+const char* names::producer_of(const std::string& role) {
+  if (role == kPlant) return kActuator;
+  if (role == kActuator) return kController;
+  if (role == kController) return kPlant;
+  return "";
+}
+
 namespace {
 
 std::string host_name() {

@@ -1,18 +1,17 @@
-// hil-plant: the aircraft (plant core, eq. 1) as a participant of a distributed run.
-// Lockstep (docs/lockstep.md): publishes PlantState k = x(t_k); on ActuatorOutput k integrates
-// eq. (1) over [t_k, t_k + dt] with delta_k held, publishes PlantState k+1 and acknowledges step k.
-// Real time (docs/realtime.md): the same schedule; the plant also reads every tick, to measure the
-// state-to-delta latency (tick k, the sampling instant of x(t_k), to delta_k's arrival). With a
-// free-running actuator: on tick k integrates [t_{k-1}, t_k] with the latest delta, publishes
-// PlantState k and acks k. Free-running itself (a simulated rig): its own loop at dt on its own
-// wall clock, integrating with the latest delta and stamping its own samples.
+// hil-plant: the aircraft (plant core, eq. 1) as a participant of a distributed run
+// (docs/lockstep.md, docs/realtime.md). It publishes PlantState 0 = x(t_0) on tick 0; its step k in
+// the barrier: on ActuatorOutput k integrates eq. (1) over [t_k, t_k + dt] with delta_k held,
+// publishes PlantState k+1 and acknowledges k. When a step runs is the shared schedule's
+// (StepInput, docs/lockstep.md "The node interface"). With a free-running actuator its step k runs
+// on tick k: [t_{k-1}, t_k] with the latest delta, PlantState k, ack k. In real time it also reads
+// every tick, to measure the state-to-delta latency (tick k, the sampling instant of x(t_k), to
+// delta_k's arrival). Free-running itself (a simulated rig): its own loop at dt on its own wall
+// clock, integrating with the latest delta and stamping its own samples.
 #include <time.h>
 #include <array>
-#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
-#include <mutex>
 #include <random>
 
 #include "hil/ActuatorOutput.h"
@@ -21,6 +20,7 @@
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/common/node.hpp"
 #include "hil/common/step.hpp"
+#include "hil/common/step_input.hpp"
 
 namespace {
 
@@ -70,24 +70,9 @@ class PlantNode {
         dt_s_(static_cast<double>(dt_ns_) * 1e-9),
         steps_(scenario.steps()),
         realtime_(runtime.realtime()),
-        rig_(runtime.free_running(names::kPlant)),
-        rig_actuator_(runtime.free_running(names::kActuator)) {
-    auto& p = rt_.participant();
-    state_writer_ = p.make_writer<hil::PlantState, hil::PlantStatePubSubType>(topics::kPlantState,
-                                                                              rt_.data_qos());
-    output_reader_ = p.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
-        topics::kActuatorOutput, rt_.data_qos(),
-        [this](const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
-          on_output(output, info);
-        });
-    // Lockstep: only the start (tick 0) matters to the plant; later states follow its own
-    // integration. Real time: every tick (the latency is measured from it). A rig: none.
-    rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick); }, realtime_ && !rig_);
-    if (rig_ || rig_actuator_) {
-      rt_.watch_latest_input(topics::kActuatorOutput, names::kActuator,
-                             scenario.watchdog.output_max_age_periods,
-                             scenario.watchdog.rig_silence_s);
-    }
+        input_(runtime, input_spec(scenario)) {
+    state_writer_ = rt_.participant().make_writer<hil::PlantState, hil::PlantStatePubSubType>(
+        topics::kPlantState, rt_.data_qos());
     // Readers of PlantState in this run: the controller, and the recorder if it is in the
     // barrier. Reliable readers only: a best-effort observer (hil-monitor) matching first must not
     // make this node READY before a consumer of the run is matched (it would lose step 0).
@@ -102,7 +87,7 @@ class PlantNode {
                   " reading " + topics::kPlantState + " (" + std::to_string(n) + " of " +
                   std::to_string(readers) + " reliable readers)";
       }
-      if (output_reader_.matched_count() < 1) {
+      if (input_.matched_writers() < 1) {
         missing += (missing.empty() ? "" : ", ") + std::string("actuator writing ") +
                    topics::kActuatorOutput;
       }
@@ -110,11 +95,12 @@ class PlantNode {
     });
   }
 
-  // Called before the rig thread starts (after READY would race tick 0; before is harmless: the
-  // loop waits for tick 0).
-  void start_rig(const MockRig& mock) {
+  // Starts the input (and the rig thread, if free-running) once the mock faults are set: the rig's
+  // period reads them. Before READY (after would race tick 0; before is harmless: the rig's loop
+  // waits for tick 0).
+  void start(const MockRig& mock) {
     mock_ = mock;
-    if (rig_) rt_.start_free_running([this](std::uint64_t n) { free_running_period(n); });
+    input_.start();
   }
 
  private:
@@ -134,92 +120,81 @@ class PlantNode {
     state_writer_.write(s);
   }
 
-  void on_tick(const hil::ClockTick& tick) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const std::uint64_t k = tick.stamp().step();
-    if (rig_) return;  // a rig publishes on its own clock
+  // The input: ActuatorOutput. In the barrier delta_k is the grant of step k (the actuator
+  // computed it once granted); only tick 0 (state 0) and, in real time, the ticks' arrival times
+  // are the plant's own.
+  StepInputSpec<hil::ActuatorOutput> input_spec(const Scenario& scenario) {
+    StepInputSpec<hil::ActuatorOutput> spec;
+    spec.topic = topics::kActuatorOutput;
+    spec.producer = names::kActuator;
+    spec.max_age_periods = scenario.watchdog.output_max_age_periods;
+    spec.silence_s = scenario.watchdog.rig_silence_s;
+    spec.invalid = [](const hil::ActuatorOutput& output) -> std::string {
+      if (!std::isfinite(output.delta_rad()) || std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
+        return "delta_rad " + std::to_string(output.delta_rad()) +
+               " is not finite or beyond 90 deg";
+      }
+      return "";
+    };
+    spec.update = [this](std::uint64_t k, const hil::ActuatorOutput& output) { update(k, output); };
+    spec.not_a_step = [this](const hil::ActuatorOutput& output, const hdds::SampleInfo&) {
+      return safe_state(output);
+    };
+    spec.on_tick = [this](std::uint64_t k) { on_tick(k); };
+    spec.every_tick = realtime_;  // the latency is measured from every tick
+    spec.first_latest_step = 1;   // state 0 goes out on tick 0, before any delta
+    spec.own_clock_barrier_stamps = true;
+    spec.own_period = [this](std::uint64_t n) { free_running_period(n); };
+    return spec;
+  }
+
+  // Each tick of the run (not as a rig), under the schedule's lock.
+  void on_tick(std::uint64_t k) {
     if (k == 0 && !published_initial_) {
       published_initial_ = true;
       publish_state(0);
-      if (rig_actuator_) rt_.ack(0, 0);
+      if (input_.mode() == StepMode::kLatest) rt_.ack(0, 0);
       return;
     }
     if (!realtime_ || k <= latest_tick_) return;
     latest_tick_ = k;
     tick_arrival_ns_[k % tick_arrival_ns_.size()] = {k, monotonic_ns()};
-    if (rig_actuator_) step_on_latest_delta();
-  }
-
-  // Real time with a free-running actuator: state k over [t_{k-1}, t_k] with the latest delta.
-  void step_on_latest_delta() {
-    while (!ended_ && next_step_ + 1 <= latest_tick_ && next_step_ + 1 < steps_) {
-      if (!have_delta_) return;  // no delta from the rig yet: the step waits (an overrun)
-      const auto start = monotonic_ns();
-      rt_.latest_input_used(delta_arrival_ns_, start);
-      const std::uint64_t k = ++next_step_;
-      if (!integrate(k - 1, latest_delta_)) return;
-      publish_state(k);
-      rt_.ack(k, monotonic_ns() - start);
-    }
   }
 
   // One step of eq. (1) over [t_k, t_k + dt]; false (and the run fails) if the state ran away.
   bool integrate(std::uint64_t k, double delta_rad) {
     plant_.step(step_time_s(k, dt_ns_), dt_s_, delta_rad);
     if (hil::plant::state_runaway(plant_.state())) {
-      ended_ = true;
+      input_.stop();
       rt_.fail("diverged: plant state left |angle| <= 90 deg at step " + std::to_string(k + 1));
       return false;
     }
     return true;
   }
 
-  bool delta_in_range(const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
-    if (!std::isfinite(output.delta_rad()) || std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
-      rt_.reject(
-          topics::kActuatorOutput, info,
-          "delta_rad " + std::to_string(output.delta_rad()) + " is not finite or beyond 90 deg");
-      return false;
+  // The actuator's safe command at the end of the run: not a step's output. A free-running plant
+  // (a rig) holds it from now on; in the barrier the run is over, nothing to do.
+  bool safe_state(const hil::ActuatorOutput& output) {
+    if ((output.status() & hil::actuator::kSafeState) == 0u) return false;
+    if (output.stamp().run_id() != rt_.run_id() || !std::isfinite(output.delta_rad()) ||
+        std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
+      return true;
     }
+    rt_.log().info("actuator safe state: delta {:.6g} deg",
+                   output.delta_rad() * 180.0 / 3.14159265358979323846);
+    if (input_.mode() == StepMode::kOwnClock) input_.hold_latest(output);
     return true;
   }
 
-  void on_output(const hil::ActuatorOutput& output, const hdds::SampleInfo& info) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if ((output.status() & hil::actuator::kSafeState) != 0u) {
-      // The actuator's safe command at the end of the run: not a step's output. A free-running
-      // plant (a rig) holds it from now on; in the barrier the run is over, nothing to do.
-      if (output.stamp().run_id() != rt_.run_id() || !std::isfinite(output.delta_rad()) ||
-          std::fabs(output.delta_rad()) > kMaxDeflectionRad) {
-        return;
-      }
-      rt_.log().info("actuator safe state: delta {:.6g} deg",
-                     output.delta_rad() * 180.0 / 3.14159265358979323846);
-      if (rig_) latest_delta_ = output.delta_rad();
-      return;
-    }
-    if (rig_ || rig_actuator_) {
-      // The latest sample counts, whichever step it names.
-      const auto last = have_delta_ ? std::optional<std::uint64_t>(delta_step_) : std::nullopt;
-      const bool accepted =
-          rig_actuator_
-              ? rt_.accept_rig_stamp(output.stamp(), topics::kActuatorOutput, info, last)
-              : rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, std::nullopt);
-      if (!accepted || !delta_in_range(output, info)) return;
-      if (!rt_.accept_writer(topics::kActuatorOutput, info)) return;
-      latest_delta_ = output.delta_rad();
-      delta_step_ = output.stamp().step();
-      delta_arrival_ns_ = monotonic_ns();
-      rt_.latest_input_arrived(delta_arrival_ns_);
-      have_delta_ = true;
-      if (rig_actuator_) step_on_latest_delta();
-      return;
-    }
-    if (!rt_.accept_stamp(output.stamp(), topics::kActuatorOutput, info, next_step_)) return;
-    if (!delta_in_range(output, info)) return;
-    if (!rt_.accept_writer(topics::kActuatorOutput, info)) return;
+  void update(std::uint64_t k, const hil::ActuatorOutput& output) {
     const auto start = monotonic_ns();
-    const std::uint64_t k = next_step_++;
+    if (input_.mode() == StepMode::kLatest) {
+      // A free-running actuator: state k over [t_{k-1}, t_k] with the latest delta, on tick k.
+      if (!integrate(k - 1, output.delta_rad())) return;
+      publish_state(k);
+      rt_.ack(k, monotonic_ns() - start);
+      return;
+    }
     if (const auto& arrival = tick_arrival_ns_[k % tick_arrival_ns_.size()];
         realtime_ && arrival.first == k && arrival.second != 0) {
       // Tick k (the sampling instant of state k) arrived here before delta_k: the latency of the
@@ -236,8 +211,9 @@ class PlantNode {
   // A free-running plant (a simulated rig): period n publishes x(n dt) of its own clock,
   // integrated over the last period with the latest delta. Until the first delta arrives the state
   // is held (a real rig would hold its own initial elevator).
-  // The lock covers only the copy of the input, never a DDS write (see the controller's); only this
-  // thread integrates and publishes in a free-running plant.
+  // Only the copy of the input is taken under the schedule's lock, never a DDS write (a listener
+  // thread blocked on it may be what the write needs); only this thread integrates and publishes
+  // in a free-running plant.
   void free_running_period(std::uint64_t n) {
     const std::int64_t period_start_ns = monotonic_ns();
     if (mock_.die_at_ns >= 0 && static_cast<std::int64_t>(n) * dt_ns_ >= mock_.die_at_ns) {
@@ -245,21 +221,13 @@ class PlantNode {
       rt_.log().flush();
       std::raise(SIGKILL);  // a rig that dies: no status, no goodbye
     }
-    double delta_rad;
-    std::int64_t arrival_ns;
-    bool have_delta;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (ended_) return;
-      delta_rad = latest_delta_;
-      arrival_ns = delta_arrival_ns_;
-      have_delta = have_delta_;
-    }
-    if (n > 0 && have_delta) {
-      rt_.latest_input_used(arrival_ns, monotonic_ns());
+    if (input_.stopped()) return;  // diverged
+    const auto latest = input_.latest();
+    if (n > 0 && latest) {
+      rt_.latest_input_used(latest->arrival_ns, monotonic_ns());
       const std::uint64_t periods = n - rig_step_;  // > 1 after missed deadlines
       for (std::uint64_t i = 0; i < periods; ++i) {
-        if (!integrate(rig_step_ + i, delta_rad)) return;
+        if (!integrate(rig_step_ + i, latest->sample.delta_rad())) return;
       }
     }
     rig_step_ = n;
@@ -298,22 +266,15 @@ class PlantNode {
   const std::int64_t dt_ns_;
   const double dt_s_;
   const std::uint64_t steps_;
+  const bool realtime_;
   hdds::Writer<hil::PlantState, hil::PlantStatePubSubType> state_writer_;
-  hdds::Reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> output_reader_;
-  const bool realtime_, rig_, rig_actuator_;
-  std::mutex mutex_;
-  std::uint64_t next_step_ = 0;
+  StepInput<hil::ActuatorOutput, hil::ActuatorOutputPubSubType> input_;
+  // Under the schedule's lock (on_tick, update).
   bool published_initial_ = false;
-  std::atomic<bool> ended_{false};  // the rig thread sets it outside the lock
-  // Real time.
-  std::uint64_t latest_tick_ = 0;
+  std::uint64_t latest_tick_ = 0;  // real time
   // (k, monotonic ns) of tick k's arrival, at k % 1024 (the chain may lag the ticks after a stall).
   std::array<std::pair<std::uint64_t, std::int64_t>, 1024> tick_arrival_ns_{};
-  // Latest-sample input (a free-running actuator, or this plant free-running).
-  double latest_delta_ = 0.0;
-  std::uint64_t delta_step_ = 0;
-  std::int64_t delta_arrival_ns_ = 0;
-  bool have_delta_ = false;
+  // The rig's own period (free-running only).
   std::uint64_t rig_step_ = 0;
   // The mock rig's faults (free-running only; set before the rig thread starts).
   MockRig mock_;
@@ -335,7 +296,7 @@ int main(int argc, char** argv) {
               "--free-running plant)");
         }
         auto node = std::make_unique<PlantNode>(rt, scenario);
-        node->start_rig(mock.rig());
+        node->start(mock.rig());
         return std::shared_ptr<void>(std::move(node));
       },
       [&mock](CLI::App& app) {

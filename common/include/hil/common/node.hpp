@@ -42,6 +42,9 @@ inline constexpr const char* kRecorder = "recorder";
 // "" if `name` can be a participant's name (1 to 31 letters, digits, '_', '-', '.': it goes into
 // ParticipantStatus and the clock's --required), else why not.
 std::string check(const std::string& name);
+// The role whose samples `role` steps on (the loop plant -> controller -> actuator -> plant):
+// plant <- actuator, actuator <- controller, controller <- plant; "" for any other name.
+const char* producer_of(const std::string& role);
 }  // namespace names
 namespace topics {
 inline constexpr const char* kTick = "hil/clock/tick";
@@ -201,7 +204,8 @@ class NodeRuntime {
   void start_free_running(std::function<void(std::uint64_t n)> period);
 
   // Subscribes to every tick (topic hil/clock/tick); `on_tick` runs in the DDS listener thread for
-  // each TICK_STEP of this run. Only a node that steps on ticks subscribes (the controller); every
+  // each TICK_STEP of this run. Only a node whose schedule joins the ticks subscribes (StepInput,
+  // hil/common/step_input.hpp, does it for the node: the controller, a rig's consumers); every
   // runtime reads hil/clock/control anyway: its TICK_STEP 0 reaches `on_tick` too (if set),
   // TICK_STOP ends the run (wait_for_end returns), TICK_PAUSE and TICK_RESUME update the status.
   // Call before READY. With every_step = false only TICK_STEP 0 (the start, from hil/clock/control)
