@@ -11,7 +11,9 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
+#include <mutex>
 #include <random>
 
 #include "hil/ActuatorOutput.h"
@@ -101,6 +103,16 @@ class PlantNode {
   void start(const MockRig& mock) {
     mock_ = mock;
     input_.start();
+    if (input_.mode() == StepMode::kOwnClock && !rt_.free_running(names::kActuator)) {
+      // A plant rig next to the actuator of the barrier: both see TICK_STOP, and the actuator
+      // sends its safe state only then. Ending at once would race it (a loaded machine let the
+      // rig exit 12 ms before the sample was sent): wait a bounded second for it.
+      rt_.set_end_hook([this] {
+        std::unique_lock<std::mutex> lock(safe_mutex_);
+        if (!safe_cv_.wait_for(lock, std::chrono::seconds(1), [this] { return safe_received_; }))
+          rt_.log().warn("no safe state from the actuator within 1 s of the end");
+      });
+    }
   }
 
  private:
@@ -183,6 +195,11 @@ class PlantNode {
     rt_.log().info("actuator safe state: delta {:.6g} deg",
                    output.delta_rad() * 180.0 / 3.14159265358979323846);
     if (input_.mode() == StepMode::kOwnClock) input_.hold_latest(output);
+    {
+      std::lock_guard<std::mutex> lock(safe_mutex_);
+      safe_received_ = true;
+    }
+    safe_cv_.notify_all();
     return true;
   }
 
@@ -278,6 +295,10 @@ class PlantNode {
   std::uint64_t rig_step_ = 0;
   // The mock rig's faults (free-running only; set before the rig thread starts).
   MockRig mock_;
+  // The actuator's safe state reached this rig (the end hook waits for it).
+  std::mutex safe_mutex_;
+  std::condition_variable safe_cv_;
+  bool safe_received_ = false;
   bool mock_frozen_ = false;
   bool mock_stalled_ = false;
   std::mt19937_64 mock_random_{1};
