@@ -737,8 +737,9 @@ int main(int argc, char** argv) {
     // keeps up with the clock: an actuator already far behind, frozen on top of it, can fall more
     // than the real-time data writers' history (kRealtimeDataDepth samples) behind, and then
     // loses commands for good and the run fails for the testbench's reason, not the rig's.
-    if (freeze_wanted && !freeze.done && freeze.not_done.empty() && observer->tick0_ns() != 0) {
-      const std::int64_t since_tick0 = now - observer->tick0_ns();
+    if (const std::int64_t tick0 = observer->start_ns(setup.dt_ns);
+        freeze_wanted && !freeze.done && freeze.not_done.empty() && tick0 != 0) {
+      const std::int64_t since_tick0 = now - tick0;
       const std::int64_t ticks = since_tick0 / setup.dt_ns;
       const std::int64_t lag = ticks - observer->latest_input_step();
       const bool due =
@@ -793,8 +794,9 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   if (freeze_wanted && !freeze.done && freeze.not_done.empty()) {
-    freeze.not_done = observer->tick0_ns() == 0 ? "the run did not start"
-                                                : "the run ended before the freeze point";
+    freeze.not_done = observer->start_ns(setup.dt_ns) == 0
+                          ? "the run did not start"
+                          : "the run ended before the freeze point";
   }
   if (interrupted || timed_out) {
     stop_everything();

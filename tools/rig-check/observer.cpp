@@ -466,6 +466,14 @@ std::optional<StatusRecord> Observer::latest_role_status() const {
   return seen_.role_status.back();
 }
 
+std::int64_t Observer::start_ns(std::int64_t dt_ns) const {
+  if (const std::int64_t tick0 = tick0_ns_.load(); tick0 != 0) return tick0;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto& clock = seen_.clock_status;
+  if (!clock || clock->state != hil::STATE_RUNNING || clock->last_step == 0) return 0;
+  return clock->arrival_ns - static_cast<std::int64_t>(clock->last_step) * dt_ns;
+}
+
 std::optional<StatusRecord> Observer::actuator_status() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return seen_.actuator_status;

@@ -29,7 +29,11 @@ class Observer {
   // Cheap questions for the supervision loop.
   std::optional<RunConfigRecord> config() const;
   std::int64_t tick0_ns() const { return tick0_ns_.load(); }  // 0: not seen
-  std::int64_t stop_ns() const { return stop_ns_.load(); }    // TICK_STOP of this run, 0: not seen
+  // When the run started: tick 0's arrival, or, if this observer's best-effort reader missed tick 0
+  // (matched after it went out, on a loaded machine), estimated from the clock's heartbeat: its
+  // arrival less last_step x dt, once the clock says RUNNING past step 0. 0: not started.
+  std::int64_t start_ns(std::int64_t dt_ns) const;
+  std::int64_t stop_ns() const { return stop_ns_.load(); }  // TICK_STOP of this run, 0: not seen
   // The highest step of the role's first data topic seen so far in this run (-1: none).
   std::int64_t latest_step() const { return latest_step_.load(); }
   // Role plant: the highest step of the actuator's outputs seen so far (-1: none).
