@@ -50,42 +50,6 @@ struct ClockOptions {
   std::vector<std::string> required = {names::kPlant, names::kActuator, names::kController};
 };
 
-hil::LifecycleState to_idl(LifecyclePhase phase) {
-  switch (phase) {
-    case LifecyclePhase::kStarting:
-      return hil::STATE_STARTING;
-    case LifecyclePhase::kReady:
-      return hil::STATE_READY;
-    case LifecyclePhase::kRunning:
-      return hil::STATE_RUNNING;
-    case LifecyclePhase::kPaused:
-      return hil::STATE_PAUSED;
-    case LifecyclePhase::kFinished:
-      return hil::STATE_FINISHED;
-    case LifecyclePhase::kError:
-      return hil::STATE_ERROR;
-  }
-  return hil::STATE_ERROR;
-}
-
-LifecyclePhase from_idl(hil::LifecycleState state) {
-  switch (state) {
-    case hil::STATE_STARTING:
-      return LifecyclePhase::kStarting;
-    case hil::STATE_READY:
-      return LifecyclePhase::kReady;
-    case hil::STATE_RUNNING:
-      return LifecyclePhase::kRunning;
-    case hil::STATE_PAUSED:
-      return LifecyclePhase::kPaused;
-    case hil::STATE_FINISHED:
-      return LifecyclePhase::kFinished;
-    case hil::STATE_ERROR:
-      return LifecyclePhase::kError;
-  }
-  return LifecyclePhase::kError;  // an unknown value from a foreign writer: not a usable state
-}
-
 hil::TickKind to_idl(TickKind kind) {
   switch (kind) {
     case TickKind::kStep:
@@ -258,7 +222,7 @@ class ClockNode : public hil::clock::ClockTransport {
     if (kind != TickKind::kStep || step == 0) control_writer_.write(tick);
   }
   void set_state(LifecyclePhase state, const std::string& message) override {
-    status_->set_state(to_idl(state), message);
+    status_->set_state(to_idl_state(state), message);
   }
   bool endpoints_matched() const override {
     return control_writer_.matched_count() >=
@@ -298,7 +262,7 @@ class ClockNode : public hil::clock::ClockTransport {
     hil::clock::PeerStatus peer;
     peer.name = s.participant().to_string();
     peer.run_id = s.run_id();
-    peer.state = from_idl(s.state());
+    peer.state = to_phase(s.state());
     peer.message = s.message().to_string();
     peer.host = s.host().to_string();
     peer.pid = s.pid();

@@ -24,24 +24,6 @@ std::string join(const std::vector<std::string>& names) {
   return out;
 }
 
-const char* phase_name(LifecyclePhase phase) {
-  switch (phase) {
-    case LifecyclePhase::kStarting:
-      return "STARTING";
-    case LifecyclePhase::kReady:
-      return "READY";
-    case LifecyclePhase::kRunning:
-      return "RUNNING";
-    case LifecyclePhase::kPaused:
-      return "PAUSED";
-    case LifecyclePhase::kFinished:
-      return "FINISHED";
-    case LifecyclePhase::kError:
-      return "ERROR";
-  }
-  return "?";
-}
-
 bool contains(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
@@ -457,7 +439,7 @@ std::string ClockCore::describe_waiting_locked(bool& error, std::string& error_t
     } else if (only_waiting) {
       waiting_only.push_back(detailed ? name + " (" + peer.message + ")" : name);
     } else if (peer.state != LifecyclePhase::kReady || peer.run_id != settings_.run_id) {
-      missing.push_back(name + what + " (" + phase_name(peer.state) +
+      missing.push_back(name + what + " (" + common::to_string(peer.state) +
                         (peer.message.empty() ? "" : ": " + peer.message) + ")");
     }
   };

@@ -400,7 +400,6 @@ void NodeRuntime::wait_status_delivered(std::chrono::milliseconds timeout) {
   status_->wait_delivered(timeout);
 }
 
-namespace {
 hil::LifecycleState to_idl_state(LifecyclePhase phase) {
   switch (phase) {
     case LifecyclePhase::kStarting:
@@ -418,7 +417,24 @@ hil::LifecycleState to_idl_state(LifecyclePhase phase) {
   }
   return hil::STATE_ERROR;
 }
-}  // namespace
+
+LifecyclePhase to_phase(hil::LifecycleState state) {
+  switch (state) {
+    case hil::STATE_STARTING:
+      return LifecyclePhase::kStarting;
+    case hil::STATE_READY:
+      return LifecyclePhase::kReady;
+    case hil::STATE_RUNNING:
+      return LifecyclePhase::kRunning;
+    case hil::STATE_PAUSED:
+      return LifecyclePhase::kPaused;
+    case hil::STATE_FINISHED:
+      return LifecyclePhase::kFinished;
+    case hil::STATE_ERROR:
+      return LifecyclePhase::kError;
+  }
+  return LifecyclePhase::kError;  // a value no IDL state has (a foreign writer): not usable
+}
 
 Lifecycle::Transition NodeRuntime::apply(LifecycleEvent event, const std::string& message) {
   Lifecycle::Transition t{};

@@ -117,6 +117,10 @@ inline constexpr std::int32_t kRealtimeDataDepth = 256;
 // "STARTING", "READY", "RUNNING", "PAUSED", "FINISHED" or "ERROR".
 const char* lifecycle_state_name(hil::LifecycleState state);
 
+// The IDL form of a lifecycle phase, and back (ParticipantStatus.state).
+hil::LifecycleState to_idl_state(LifecyclePhase phase);
+LifecyclePhase to_phase(hil::LifecycleState state);
+
 // The IDL form of a timing summary (TimingSummary.idl).
 hil::TimingSummary to_idl(const TimingStats& stats);
 
