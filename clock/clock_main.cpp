@@ -279,7 +279,7 @@ class ClockNode : public hil::clock::ClockTransport {
     ack.run_id = a.stamp().run_id();
     ack.step = a.stamp().step();
     ack.ok = a.ok();
-    ack.writer = hdds::writer_guid(info);
+    ack.writer = [&info] { return hdds::writer_guid(info); };
     core_->on_ack(ack, arrived_ns);
   }
 

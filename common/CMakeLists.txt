@@ -4,7 +4,7 @@
 #   hil_dds      — the one participant factory, transport profiles, QoS, typed publisher/subscriber
 #   hil_step     — header-only: t_k from integer ns and the link delay line (hil/common/step.hpp), shared
 #                  by hil-sim, the nodes, the recorder and the Cyclone plant (no DDS)
-add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp)
+add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp src/self_child.cpp)
 target_include_directories(hil_process PUBLIC include)
 target_link_libraries(hil_process PUBLIC CLI11::CLI11 spdlog::spdlog PRIVATE hil::warnings)
 add_library(hil::process ALIAS hil_process)

@@ -17,10 +17,8 @@
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -45,9 +43,8 @@
 #include "hil/common/dds/all.hpp"
 #include "hil/common/node.hpp"
 #include "hil/common/process.hpp"
+#include "hil/common/self_child.hpp"
 #include "hil/common/timing.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -138,57 +135,6 @@ int run_relay(const Options& options, const std::shared_ptr<spdlog::logger>& log
 }
 
 // ------------------------------------------------------------------------------------------ head
-
-// A spawned relay, stopped and reaped on every way out (as hil-latency's pong process).
-class RelayProcess {
- public:
-  explicit RelayProcess(const std::vector<std::string>& args) {
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (const auto& arg : args) {
-      argv.push_back(const_cast<char*>(arg.c_str()));  // posix_spawn's signature
-    }
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, "/proc/self/exe", nullptr, nullptr, argv.data(), environ) != 0) {
-      pid_ = -1;
-    }
-  }
-  ~RelayProcess() { stop(std::chrono::milliseconds(1000)); }
-  RelayProcess(const RelayProcess&) = delete;
-  RelayProcess& operator=(const RelayProcess&) = delete;
-  bool started() const { return pid_ > 0; }
-  bool running() {
-    if (pid_ <= 0) return false;
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      pid_ = -1;
-      return false;
-    }
-    return true;
-  }
-  // Waits `grace` for a clean exit, then SIGTERM (it deletes its participant), then SIGKILL.
-  int stop(std::chrono::milliseconds grace) {
-    const auto wait_exit = [this](std::chrono::milliseconds limit) {
-      const auto deadline = std::chrono::steady_clock::now() + limit;
-      while (running() && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      return !running();
-    };
-    if (pid_ <= 0) return exit_status_;
-    if (wait_exit(grace)) return exit_status_;
-    kill(pid_, SIGTERM);
-    if (wait_exit(std::chrono::milliseconds(3000))) return exit_status_;
-    kill(pid_, SIGKILL);
-    wait_exit(std::chrono::milliseconds(3000));
-    return exit_status_;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int exit_status_ = -1;
-};
 
 std::vector<std::string> relay_arguments(const Options& options, const std::string& stage) {
   std::vector<std::string> args = {"hil-bench-chain",
@@ -285,8 +231,9 @@ int head_loop(const Options& options, const std::shared_ptr<spdlog::logger>& log
         }
       });
 
-  RelayProcess relay_b(relay_arguments(options, "b"));
-  RelayProcess relay_c(relay_arguments(options, "c"));
+  // Stopped and reaped on every way out (1 s for a clean exit first).
+  hil::common::SelfChild relay_b(relay_arguments(options, "b"), std::chrono::milliseconds(1000));
+  hil::common::SelfChild relay_c(relay_arguments(options, "c"), std::chrono::milliseconds(1000));
   if (!relay_b.started() || !relay_c.started()) {
     log->error("could not start the relay processes");
     return hil::common::kExitFailure;

@@ -6,22 +6,26 @@
 
 #include <spdlog/fmt/fmt.h>
 
+#include "hil/common/names.hpp"
 #include "hil/common/process.hpp"
 
 namespace hil::clock {
 
 namespace {
 
-constexpr const char* kClockName = "clock";
-constexpr const char* kPlant = "plant";
-constexpr const char* kActuator = "actuator";
-constexpr const char* kController = "controller";
-constexpr const char* kRecorder = "recorder";
+using common::names::kActuator;
+using common::names::kController;
+using common::names::kPlant;
+using common::names::kRecorder;
 
 std::string join(const std::vector<std::string>& names) {
   std::string out;
   for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
   return out;
+}
+
+std::string writer_of(const StepAckSample& ack) {
+  return ack.writer ? ack.writer() : "?";
 }
 
 bool contains(const std::vector<std::string>& names, const std::string& name) {
@@ -132,8 +136,8 @@ void ClockCore::on_status(const PeerStatus& s) {
 
 void ClockCore::on_ack(const StepAckSample& a, std::int64_t arrived_ns) {
   if (a.run_id != settings_.run_id) {
-    log_->warn("rejected hil/clock/ack sample from writer {}: run {}, expected {}", a.writer,
-               a.run_id, settings_.run_id);
+    log_->warn("rejected {} sample from writer {}: run {}, expected {}", common::topics::kAck,
+               writer_of(a), a.run_id, settings_.run_id);
     return;
   }
   const auto it = index_.find(a.participant);
@@ -152,8 +156,9 @@ void ClockCore::on_lockstep_ack_locked(std::size_t who, const StepAckSample& a) 
   if (finished_) return;
   const auto step = static_cast<std::int64_t>(a.step);
   if (step <= last_acked_[who] || step > static_cast<std::int64_t>(current_step_)) {
-    log_->warn("rejected hil/clock/ack sample from {} (writer {}): step {}, expected {}..{}",
-               a.participant, a.writer, step, last_acked_[who] + 1, current_step_);
+    log_->warn("rejected {} sample from {} (writer {}): step {}, expected {}..{}",
+               common::topics::kAck, a.participant, writer_of(a), step, last_acked_[who] + 1,
+               current_step_);
     return;
   }
   if (!a.ok) {
@@ -197,8 +202,8 @@ void ClockCore::on_realtime_ack_locked(std::size_t who, const StepAckSample& a,
   const auto step = static_cast<std::int64_t>(a.step);
   if (finished_) return;
   if (step <= last_acked_[who] || step >= static_cast<std::int64_t>(settings_.steps)) {
-    log_->warn("rejected hil/clock/ack sample from {} (writer {}): step {} after step {}",
-               a.participant, a.writer, step, last_acked_[who]);
+    log_->warn("rejected {} sample from {} (writer {}): step {} after step {}",
+               common::topics::kAck, a.participant, writer_of(a), step, last_acked_[who]);
     return;
   }
   if (!a.ok) {
@@ -256,7 +261,7 @@ void ClockCore::end_streak_locked(std::size_t slot, std::uint64_t step) {
 
 // The name an overrun slot is charged to: a participant, or the clock (the last slot).
 const std::string& ClockCore::slot_name(std::size_t slot) const {
-  static const std::string clock_name = kClockName;
+  static const std::string clock_name = common::names::kClock;
   return slot < settings_.required.size() ? settings_.required[slot] : clock_name;
 }
 

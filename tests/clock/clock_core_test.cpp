@@ -210,7 +210,7 @@ class Harness {
     a.run_id = run_id;
     a.step = step;
     a.ok = ok;
-    a.writer = "writer-of-" + name;
+    a.writer = [name] { return "writer-of-" + name; };
     core().on_ack(a, arrived >= 0 ? arrived : env.now_ns());
   }
 

@@ -6,8 +6,6 @@
 //
 // Every wait is bounded: a pong that does not come back within --timeout-ms is counted as lost.
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -26,9 +24,8 @@
 #include "hil/LatencyProbePubSubTypes.h"
 #include "hil/common/dds/all.hpp"
 #include "hil/common/process.hpp"
+#include "hil/common/self_child.hpp"
 #include "stats.hpp"
-
-extern char** environ;
 
 namespace {
 
@@ -119,57 +116,6 @@ int run_pong(const Options& options, const std::shared_ptr<spdlog::logger>& log)
 }
 
 // ------------------------------------------------------------------------------------------ ping
-
-// A spawned pong process, killed and reaped on every way out.
-class PongProcess {
- public:
-  explicit PongProcess(const std::vector<std::string>& args) {
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (const auto& arg : args) {
-      argv.push_back(const_cast<char*>(arg.c_str()));  // posix_spawn's signature
-    }
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, "/proc/self/exe", nullptr, nullptr, argv.data(), environ) != 0) {
-      pid_ = -1;
-    }
-  }
-  ~PongProcess() { stop(std::chrono::milliseconds(3000)); }
-  PongProcess(const PongProcess&) = delete;
-  PongProcess& operator=(const PongProcess&) = delete;
-  bool started() const { return pid_ > 0; }
-  bool running() {
-    if (pid_ <= 0) return false;
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      pid_ = -1;
-      return false;
-    }
-    return true;
-  }
-  // Waits `grace` for a clean exit, then SIGTERM (it deletes its participant), then SIGKILL.
-  int stop(std::chrono::milliseconds grace) {
-    const auto wait_exit = [this](std::chrono::milliseconds limit) {
-      const auto deadline = std::chrono::steady_clock::now() + limit;
-      while (running() && std::chrono::steady_clock::now() < deadline) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      return !running();
-    };
-    if (pid_ <= 0) return exit_status_;
-    if (wait_exit(grace)) return exit_status_;
-    kill(pid_, SIGTERM);
-    if (wait_exit(std::chrono::milliseconds(3000))) return exit_status_;
-    kill(pid_, SIGKILL);
-    wait_exit(std::chrono::milliseconds(3000));
-    return exit_status_;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int exit_status_ = -1;
-};
 
 nlohmann::json to_json(const hil::tools::LatencySummary& summary) {
   return {{"count", summary.count}, {"min", summary.min}, {"median", summary.median},
@@ -396,7 +342,8 @@ int main(int argc, char** argv) {
     if (options.role == "ping") {
       return run_ping(options, log);
     }
-    PongProcess pong_process(pong_arguments(options));
+    hil::common::SelfChild pong_process(
+        pong_arguments(options));  // killed and reaped on every way out
     if (!pong_process.started()) {
       log->error("could not start the pong process");
       return hil::common::kExitFailure;

@@ -52,7 +52,9 @@ struct StepAckSample {
   std::uint64_t run_id = 0;
   std::uint64_t step = 0;
   bool ok = true;
-  std::string writer;  // the writer's GUID, for the log
+  // The writer's GUID, for the log: called only when the ack is rejected (formatting a GUID on
+  // every ack would be work on the step's path for nothing), during on_ack.
+  std::function<std::string()> writer;
 };
 
 // The clock's side of the DDS domain.

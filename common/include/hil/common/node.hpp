@@ -26,38 +26,12 @@
 #include "hil/StepAckPubSubTypes.h"
 #include "hil/common/dds/participant.hpp"
 #include "hil/common/lifecycle.hpp"
+#include "hil/common/names.hpp"
 #include "hil/common/process.hpp"
 #include "hil/common/scenario.hpp"
 #include "hil/common/timing.hpp"
 
 namespace hil::common {
-
-// Participant names and topic names of the testbench (docs/topics.md).
-namespace names {
-inline constexpr const char* kClock = "clock";
-inline constexpr const char* kPlant = "plant";
-inline constexpr const char* kActuator = "actuator";
-inline constexpr const char* kController = "controller";
-inline constexpr const char* kRecorder = "recorder";
-// "" if `name` can be a participant's name (1 to 31 letters, digits, '_', '-', '.': it goes into
-// ParticipantStatus and the clock's --required), else why not.
-std::string check(const std::string& name);
-// The role whose samples `role` steps on (the loop plant -> controller -> actuator -> plant):
-// plant <- actuator, actuator <- controller, controller <- plant; "" for any other name.
-const char* producer_of(const std::string& role);
-}  // namespace names
-namespace topics {
-inline constexpr const char* kTick = "hil/clock/tick";
-inline constexpr const char* kControl = "hil/clock/control";
-inline constexpr const char* kAck = "hil/clock/ack";
-inline constexpr const char* kRunConfig = "hil/run/config";
-inline constexpr const char* kStatus = "hil/participant/status";
-inline constexpr const char* kPlantState = "hil/plant/state";
-inline constexpr const char* kActuatorCommand = "hil/actuator/command";
-inline constexpr const char* kActuatorOutput = "hil/actuator/output";
-inline constexpr const char* kReference = "hil/controller/reference";
-inline constexpr const char* kDiagnostics = "hil/controller/diagnostics";
-}  // namespace topics
 
 // Timing of the protocol. Heartbeats every 100 ms; a peer silent for `peer_lost` is dead.
 // The wait for the peers' endpoints has no timeout of its own: it lasts while the clock waits
