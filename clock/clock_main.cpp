@@ -176,7 +176,9 @@ class ClockNode : public hil::clock::ClockTransport {
                                         [this] { set_up_ticker_thread(options_.realtime, *log_); });
     status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
         topics::kStatus, hdds::status_qos(64),
-        [this](const hil::ParticipantStatus& s, const hdds::SampleInfo&) { on_status(s); });
+        [this](const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
+          on_status(s, info);
+        });
     ack_reader_ = p.make_reader<hil::StepAck, hil::StepAckPubSubType>(
         topics::kAck, hdds::per_step_qos(64),
         [this](const hil::StepAck& a, const hdds::SampleInfo& info) { on_ack(a, info); });
@@ -184,9 +186,11 @@ class ClockNode : public hil::clock::ClockTransport {
                                                 [this](hil::ParticipantStatus& status) {
                                                   status.run_id(run_id_);
                                                   status.last_step(core_->last_step());
+                                                  fill_rejections(status, core_->rejections());
                                                   if (options_.realtime.realtime())
                                                     fill_timing(status);
-                                                });
+                                                },
+                                                [this] { log_rejections(); });
     status_->start();
   }
 
@@ -258,7 +262,14 @@ class ClockNode : public hil::clock::ClockTransport {
 
   // Listener callbacks: copy the sample into the core's terms (nothing here can throw on a
   // foreign sample: strings are bounded, enums mapped).
-  void on_status(const hil::ParticipantStatus& s) {
+  static hil::common::GuidPrefix prefix_of(const hdds::SampleInfo& info) {
+    const auto bytes = hdds::writer_guid_bytes(info);
+    hil::common::GuidPrefix prefix{};
+    std::copy(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(prefix.size()),
+              prefix.begin());
+    return prefix;
+  }
+  void on_status(const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
     hil::clock::PeerStatus peer;
     peer.name = s.participant().to_string();
     peer.run_id = s.run_id();
@@ -268,6 +279,7 @@ class ClockNode : public hil::clock::ClockTransport {
     peer.pid = s.pid();
     peer.stale_inputs = s.stale_inputs();
     peer.input_max_age_ns = s.input_max_age_ns();
+    peer.prefix = prefix_of(info);
     core_->on_status(peer);
   }
   void on_ack(const hil::StepAck& a, const hdds::SampleInfo& info) {
@@ -280,7 +292,19 @@ class ClockNode : public hil::clock::ClockTransport {
     ack.step = a.stamp().step();
     ack.ok = a.ok();
     ack.writer = [&info] { return hdds::writer_guid(info); };
+    ack.prefix = prefix_of(info);
+    ack.guid = hdds::writer_guid_bytes(info);
     core_->on_ack(ack, arrived_ns);
+  }
+
+  // The acks rejected since the last summary, at most once a second (heartbeat thread).
+  void log_rejections() {
+    const std::int64_t now = monotonic_ns();
+    if (now - last_rejection_summary_ns_ < 1'000'000'000) return;
+    last_rejection_summary_ns_ = now;
+    if (const std::string summary = core_->take_rejection_summary(now); !summary.empty()) {
+      log_->warn("{}", summary);
+    }
   }
 
   void fill_timing(hil::ParticipantStatus& status) {
@@ -313,6 +337,7 @@ class ClockNode : public hil::clock::ClockTransport {
   ProcessEnvironment environment_;
   const std::int64_t dt_ns_;
   std::uint64_t run_id_ = 0;
+  std::int64_t last_rejection_summary_ns_ = 0;  // heartbeat thread only
   std::unique_ptr<hdds::Participant> participant_;
   hdds::Writer<hil::RunConfig, hil::RunConfigPubSubType> config_writer_;
   hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> tick_writer_;

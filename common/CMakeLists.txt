@@ -1,10 +1,12 @@
 # The shared plumbing, written once and used by every process:
-#   hil_process  — command-line conventions, named loggers, clean shutdown (no DDS)
+#   hil_process  — command-line conventions, named loggers, clean shutdown, who holds which role and
+#                  what was rejected (trust.hpp) (no DDS)
 #   hil_scenario — scenario files: TOML -> plain structs with units, defaults and checked ranges (no DDS)
 #   hil_dds      — the one participant factory, transport profiles, QoS, typed publisher/subscriber
 #   hil_step     — header-only: t_k from integer ns and the link delay line (hil/common/step.hpp), shared
 #                  by hil-sim, the nodes, the recorder and the Cyclone plant (no DDS)
-add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp src/self_child.cpp)
+add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp src/self_child.cpp
+                        src/trust.cpp)
 target_include_directories(hil_process PUBLIC include)
 target_link_libraries(hil_process PUBLIC CLI11::CLI11 spdlog::spdlog PRIVATE hil::warnings)
 add_library(hil::process ALIAS hil_process)

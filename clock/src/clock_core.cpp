@@ -112,18 +112,24 @@ void ClockCore::on_status(const PeerStatus& s) {
   // Two processes in one role of this run (a forgotten simulated plant next to the rig, a plant
   // started twice): refused, naming both. Both took this run's configuration, so both would feed
   // its consumers.
-  const bool other_process = peer.pid != 0 && (peer.pid != s.pid || peer.host != s.host);
+  // Another participant than the one first seen in this role: another GUID prefix (another DDS
+  // participant, even with a forged pid), or another process.
+  const bool other_process =
+      peer.pid != 0 && (peer.prefix != s.prefix || peer.pid != s.pid || peer.host != s.host);
   if (other_process && peer.run_id == settings_.run_id) {
     // Of this run, or about to take it: a process that has accepted no configuration yet (run id
     // 0, STARTING) takes this one, the durable RunConfig, as soon as it reads it.
     if ((s.run_id == settings_.run_id || (s.run_id == 0 && s.state == LifecyclePhase::kStarting)) &&
         duplicate_.empty()) {
       duplicate_ = "two participants named " + s.name + " in this run: pid " +
-                   std::to_string(peer.pid) + " on " + peer.host + " and pid " +
-                   std::to_string(s.pid) + " on " + s.host + " (stop one of them)";
+                   std::to_string(peer.pid) + " on " + peer.host + " (participant " +
+                   common::to_string(peer.prefix) + ") and pid " + std::to_string(s.pid) + " on " +
+                   s.host + " (participant " + common::to_string(s.prefix) +
+                   ") (stop one of them)";
     }
     return;  // the first one of this run stays the one watched
   }
+  peer.prefix = s.prefix;
   peer.stale_inputs = s.stale_inputs;
   peer.input_max_age_ns = s.input_max_age_ns;
   peer.seen_ns = now;
@@ -134,14 +140,37 @@ void ClockCore::on_status(const PeerStatus& s) {
   peer.pid = s.pid;
 }
 
+void ClockCore::reject_ack(const StepAckSample& ack, common::RejectReason reason,
+                           const std::function<std::string()>& why) {
+  if (!rejections_.count(common::topics::kAck, ack.guid, reason)) return;
+  log_->warn("rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
+             "once-a-second summary)",
+             common::topics::kAck, writer_of(ack), why(), common::to_string(reason));
+}
+
 void ClockCore::on_ack(const StepAckSample& a, std::int64_t arrived_ns) {
   if (a.run_id != settings_.run_id) {
-    log_->warn("rejected {} sample from writer {}: run {}, expected {}", common::topics::kAck,
-               writer_of(a), a.run_id, settings_.run_id);
+    reject_ack(a, common::RejectReason::kOtherRun, [&] {
+      return "run " + std::to_string(a.run_id) + ", expected " + std::to_string(settings_.run_id);
+    });
     return;
   }
   const auto it = index_.find(a.participant);
   if (it == index_.end()) return;
+  {
+    // Only the participant whose status made it the run's `participant` acknowledges for it: an
+    // ack that names it from another DDS participant is foreign (a forged or stray ack would
+    // complete steps nobody computed).
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    const PeerView& peer = peers_[it->second];
+    if (peer.pid == 0 || peer.prefix != a.prefix) {
+      reject_ack(a, common::RejectReason::kForeignWriter, [&] {
+        return "an ack naming " + a.participant + " from participant " +
+               common::to_string(a.prefix) + ", which is not the run's " + a.participant;
+      });
+      return;
+    }
+  }
   std::lock_guard<std::mutex> lock(step_mutex_);
   if (settings_.realtime) {
     on_realtime_ack_locked(it->second, a, arrived_ns);
@@ -156,9 +185,10 @@ void ClockCore::on_lockstep_ack_locked(std::size_t who, const StepAckSample& a) 
   if (finished_) return;
   const auto step = static_cast<std::int64_t>(a.step);
   if (step <= last_acked_[who] || step > static_cast<std::int64_t>(current_step_)) {
-    log_->warn("rejected {} sample from {} (writer {}): step {}, expected {}..{}",
-               common::topics::kAck, a.participant, writer_of(a), step, last_acked_[who] + 1,
-               current_step_);
+    reject_ack(a, common::RejectReason::kStep, [&] {
+      return "from " + a.participant + ": step " + std::to_string(step) + ", expected " +
+             std::to_string(last_acked_[who] + 1) + ".." + std::to_string(current_step_);
+    });
     return;
   }
   if (!a.ok) {
@@ -202,8 +232,10 @@ void ClockCore::on_realtime_ack_locked(std::size_t who, const StepAckSample& a,
   const auto step = static_cast<std::int64_t>(a.step);
   if (finished_) return;
   if (step <= last_acked_[who] || step >= static_cast<std::int64_t>(settings_.steps)) {
-    log_->warn("rejected {} sample from {} (writer {}): step {} after step {}",
-               common::topics::kAck, a.participant, writer_of(a), step, last_acked_[who]);
+    reject_ack(a, common::RejectReason::kStep, [&] {
+      return "from " + a.participant + ": step " + std::to_string(step) + " after step " +
+             std::to_string(last_acked_[who]);
+    });
     return;
   }
   if (!a.ok) {

@@ -301,9 +301,55 @@ void StatusPublisher::loop() {
   }
 }
 
+namespace {
+
+GuidPrefix prefix_of(const dds::SampleInfo& info) {
+  const auto bytes = dds::writer_guid_bytes(info);
+  GuidPrefix prefix{};
+  std::copy(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(prefix.size()),
+            prefix.begin());
+  return prefix;
+}
+
+RejectionLog::Writer writer_of(const dds::SampleInfo& info) {
+  return dds::writer_guid_bytes(info);
+}
+
+}  // namespace
+
+void fill_rejections(hil::ParticipantStatus& status, const RejectionLog& rejections) {
+  const auto counts = rejections.by_reason();
+  status.rejected_by_reason().clear();
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    if (counts[i] == 0) continue;
+    hil::RejectionCount count;
+    count.reason(to_string(static_cast<RejectReason>(i)));
+    count.count(counts[i]);
+    status.rejected_by_reason().push_back(count);
+  }
+  // Samples that never became data (they did not deserialize): counted by the type support.
+  const std::uint64_t undecodable = dds::undecodable_samples();
+  if (undecodable > 0 && status.rejected_by_reason().size() < 8) {
+    hil::RejectionCount count;
+    count.reason("undecodable");
+    count.count(undecodable);
+    status.rejected_by_reason().push_back(count);
+  }
+  status.rejected_samples(rejections.total() + undecodable);
+  status.foreign_writers(rejections.foreign_writers());
+}
+
 NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
                          std::shared_ptr<spdlog::logger> log, NodeTiming timing)
-    : name_(std::move(name)), options_(options), timing_(timing), log_(std::move(log)) {
+    : name_(std::move(name)),
+      options_(options),
+      timing_(timing),
+      log_(std::move(log)),
+      roles_(std::chrono::duration_cast<std::chrono::nanoseconds>(timing.peer_lost).count()) {
+  for (const char* role :
+       {names::kClock, names::kPlant, names::kActuator, names::kController, names::kRecorder}) {
+    roles_.watch(role);
+  }
   const dds::TransportOptions transport =
       dds::transport_from(options.common, options.transport_extras);
   log_->info("{}: domain {}, {}", name_, options.common.domain_id, dds::describe(transport));
@@ -315,9 +361,18 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
                                                                            dds::durable_qos());
   status_reader_ = p.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
       topics::kStatus, dds::status_qos(),
-      [this](const hil::ParticipantStatus& status, const dds::SampleInfo&) {
-        if (status.participant().to_string() != names::kClock) return;
-        clock_seen_ns_.store(monotonic_ns());
+      [this](const hil::ParticipantStatus& status, const dds::SampleInfo& info) {
+        const std::string who = status.participant().to_string();
+        const GuidPrefix prefix = prefix_of(info);
+        const std::int64_t now = monotonic_ns();
+        roles_.observe(who, prefix, status.pid(), status.host().to_string(), status.run_id(),
+                       status.state() == hil::STATE_FINISHED || status.state() == hil::STATE_ERROR,
+                       now);
+        if (who != names::kClock) return;
+        // Once the run's clock is pinned (its configuration taken), only its heartbeat counts: a
+        // status that says "clock" from another participant keeps nothing alive.
+        if (roles_.pinned(names::kClock) && !roles_.is_holder(names::kClock, prefix)) return;
+        clock_seen_ns_.store(now);
         if (status.run_id() != run_id_.load()) return;
         for (const auto& count : status.overruns_by_participant()) {
           if (count.participant().to_string() == name_) overruns_.store(count.overruns());
@@ -337,7 +392,7 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
       [this](hil::ParticipantStatus& status) {
         status.run_id(run_id_.load());
         status.last_step(last_step_.load());
-        status.rejected_samples(rejected_.load());
+        fill_rejections(status, rejections_);
         if (self_free_running_) status.mode(hil::MODE_FREE_RUNNING);
         if (realtime()) {
           status.overruns(self_free_running_ ? rig_overruns_.load() : overruns_.load());
@@ -351,6 +406,8 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
       [this] {
         check_clock_alive();
         check_latest_input();
+        check_clock_conflict();
+        log_rejections();
       });
   status_->start();
 }
@@ -382,6 +439,27 @@ void NodeRuntime::check_clock_alive() {
     fail("lost the clock: no heartbeat for " +
          std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(age).count()) +
          " ms");
+  }
+}
+
+void NodeRuntime::check_clock_conflict() {
+  // Two clocks on the domain (two runs on one domain id, a stray hil-clock): a node never runs on
+  // with two sources of time. The barrier's other roles are the clock's to police: it refuses two
+  // participants in one role and names both.
+  if (ended_.load() || run_id_.load() == 0) return;
+  const std::string conflict = roles_.conflict(names::kClock, 0, monotonic_ns());
+  if (!conflict.empty()) {
+    fail(conflict + " on domain " + std::to_string(options_.common.domain_id) +
+         " (two runs on one domain id? give each run its own --domain)");
+  }
+}
+
+void NodeRuntime::log_rejections() {
+  const std::int64_t now = monotonic_ns();
+  if (now - last_rejection_summary_ns_ < 1'000'000'000) return;
+  last_rejection_summary_ns_ = now;
+  if (const std::string summary = rejections_.take_summary(now); !summary.empty()) {
+    log_->warn("{}", summary);
   }
 }
 
@@ -472,8 +550,25 @@ void NodeRuntime::wait_for_peers() {
   std::string shown;
   auto next_notice = std::chrono::steady_clock::now() + std::chrono::seconds(2);
   const auto deadline = std::chrono::steady_clock::now() + timing_.match_timeout;
+  // The roles whose samples this node uses: known and pinned before READY, so every sample of the
+  // run (they come after tick 0, which comes after every READY) is judged by its writer.
+  auto missing_roles = [this] {
+    std::string missing;
+    for (const char* role : required_roles_) {
+      if (roles_.pin(role, run_id_.load(), monotonic_ns())) continue;
+      const std::string conflict = roles_.conflict(role, run_id_.load(), monotonic_ns());
+      if (!missing.empty()) missing += ", ";
+      missing += conflict.empty() ? "the status of the " + std::string(role) + " of run " +
+                                        std::to_string(run_id_.load())
+                                  : conflict;
+    }
+    return missing;
+  };
   while (true) {
-    const std::string missing = peer_check_ ? peer_check_() : std::string();
+    std::string missing = peer_check_ ? peer_check_() : std::string();
+    if (const std::string roles = missing_roles(); !roles.empty()) {
+      missing += (missing.empty() ? "" : ", ") + roles;
+    }
     if (missing.empty()) break;
     if (missing != shown) {
       shown = missing;
@@ -504,6 +599,11 @@ void NodeRuntime::wait_for_peers() {
     const long ms = std::clamp(std::strtol(delay, nullptr, 10), 0L, 60000L);
     log_->warn("fault hook HIL_FAULT_READY_DELAY_MS: READY {} ms late", ms);
     wait_until([] { return false; }, std::chrono::milliseconds(ms));
+  }
+  for (const char* role : required_roles_) {
+    if (const auto holder = roles_.pinned(role)) {
+      log_->info("the run's {}: {}", role, holder->describe());
+    }
   }
   apply(LifecycleEvent::kPeersMatched);
 }
@@ -556,36 +656,33 @@ void NodeRuntime::check_latest_input() {
   }
 }
 
-bool NodeRuntime::known_writer(const char* topic, const dds::SampleInfo& info) {
-  std::lock_guard<std::mutex> lock(writers_mutex_);
-  for (const auto& [known_topic, writer] : topic_writers_) {
-    if (std::strcmp(known_topic, topic) == 0) return writer == info.publication_handle;
-  }
+bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) noexcept {
+  const char* role = topics::writer_role(topic);
+  if (role == nullptr) return true;  // status and acks: checked by their readers
+  const GuidPrefix prefix = prefix_of(info);
+  if (roles_.is_holder(role, prefix)) return true;
+  reject(topic, info, RejectReason::kForeignWriter, [&] {
+    const auto holder = roles_.pinned(role);
+    return "not a writer of this run's " + std::string(role) +
+           (holder ? " (participant " + to_string(holder->prefix) + ")" : std::string()) +
+           ": participant " + to_string(prefix) + " is foreign to the run, its samples are not used";
+  });
   return false;
 }
 
-bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) {
-  eprosima::fastrtps::rtps::InstanceHandle_t first;
-  {
-    std::lock_guard<std::mutex> lock(writers_mutex_);
-    const auto it =
-        std::find_if(topic_writers_.begin(), topic_writers_.end(),
-                     [&](const auto& entry) { return std::strcmp(entry.first, topic) == 0; });
-    if (it == topic_writers_.end()) {
-      topic_writers_.emplace_back(topic, info.publication_handle);
-      return true;
-    }
-    if (it->second == info.publication_handle) return true;
-    first = it->second;
+bool NodeRuntime::from_role_holder(const std::string& role,
+                                   const dds::SampleInfo& info) const noexcept {
+  try {
+    return !roles_.pinned(role) || roles_.is_holder(role, prefix_of(info));
+  } catch (...) {
+    return false;
   }
-  // Outside the lock: fail() publishes the status.
-  reject(topic, info, "a second writer of this topic in the run");
-  if (!ended_.load()) {
-    fail("two writers of " + std::string(topic) + " in run " + std::to_string(run_id_.load()) +
-         ": " + dds::writer_guid(first) + " (first) and " + dds::writer_guid(info) +
-         " (is a second participant in this role running on the domain?)");
+}
+
+void NodeRuntime::require_role(const char* role) {
+  if (std::find(required_roles_.begin(), required_roles_.end(), role) == required_roles_.end()) {
+    required_roles_.push_back(role);
   }
-  return false;
 }
 
 const Scenario& NodeRuntime::accept_run_config() {
@@ -594,6 +691,8 @@ const Scenario& NodeRuntime::accept_run_config() {
       std::chrono::milliseconds(static_cast<std::int64_t>(options_.config_timeout_s * 1000));
   hil::RunConfig config;
   bool have = false;
+  std::vector<std::pair<GuidPrefix, hil::RunConfig>> configs;
+  std::map<GuidPrefix, dds::SampleInfo> writers;
   auto next_notice = std::chrono::steady_clock::now() + std::chrono::seconds(2);
   while (!have) {
     if (Shutdown::requested())
@@ -618,7 +717,44 @@ const Scenario& NodeRuntime::accept_run_config() {
     }
     config_reader_.wait_for_data(std::chrono::milliseconds(50));
     dds::SampleInfo info;
-    while (config_reader_.take_next(config, &info)) have = true;
+    hil::RunConfig sample;
+    while (config_reader_.take_next(sample, &info)) {
+      // Kept per writer (a few: the clock's, and any foreign one), judged below.
+      const GuidPrefix prefix = prefix_of(info);
+      auto it = std::find_if(configs.begin(), configs.end(),
+                             [&](const auto& entry) { return entry.first == prefix; });
+      if (it != configs.end()) {
+        it->second = sample;
+      } else if (configs.size() < 8) {
+        configs.emplace_back(prefix, sample);
+      }
+      writers.emplace(prefix, info);
+    }
+    // Only the run's one clock configures it: a second clock on the domain is refused, naming
+    // both, and a configuration from any other participant is foreign. The clock's status (every
+    // 100 ms) may come after its durable configuration: the configuration waits for it.
+    const std::int64_t now_ns = monotonic_ns();
+    if (const std::string conflict = roles_.conflict(names::kClock, 0, now_ns); !conflict.empty()) {
+      throw std::runtime_error("refusing the run: " + conflict + " on domain " +
+                               std::to_string(options_.common.domain_id) +
+                               " (two runs on one domain id? give each run its own --domain)");
+    }
+    const auto clock = roles_.holder(names::kClock, 0, now_ns);
+    for (auto it = configs.begin(); it != configs.end();) {
+      if (clock && it->first == clock->prefix) {
+        config = it->second;
+        have = true;
+        ++it;
+      } else if (clock) {
+        reject(topics::kRunConfig, writers.at(it->first), RejectReason::kForeignWriter,
+               "a run configuration from participant " + to_string(it->first) +
+                   ", which is not the clock (" + clock->describe() + ")");
+        it = configs.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    if (have && !roles_.pin(names::kClock, 0, now_ns)) have = false;
   }
 
   Scenario run_scenario;
@@ -712,15 +848,17 @@ bool NodeRuntime::accept_rig_stamp(const hil::StepStamp& stamp, const char* topi
                                    const dds::SampleInfo& info,
                                    std::optional<std::uint64_t> last_step) {
   if (stamp.run_id() != run_id_.load()) {
-    reject(
-        topic, info,
-        "run " + std::to_string(stamp.run_id()) + ", expected " + std::to_string(run_id_.load()));
+    reject(topic, info, RejectReason::kOtherRun, [&] {
+      return "run " + std::to_string(stamp.run_id()) + ", expected " +
+             std::to_string(run_id_.load());
+    });
     return false;
   }
   if (last_step && stamp.step() <= *last_step) {
-    reject(topic, info,
-           "step " + std::to_string(stamp.step()) + " is not newer than " +
-               std::to_string(*last_step));
+    reject(topic, info, RejectReason::kStep, [&] {
+      return "step " + std::to_string(stamp.step()) + " is not newer than " +
+             std::to_string(*last_step);
+    });
     return false;
   }
   return true;
@@ -738,12 +876,13 @@ void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_
 }
 
 void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info) {
+  if (run_id_.load() == 0) return;  // no run yet: no clock pinned, nothing to judge by
+  if (!accept_writer(topics::kTick, info)) return;
   if (tick.stamp().run_id() != run_id_.load()) {
-    if (run_id_.load() != 0) {
-      reject(topics::kTick, info,
-             "run " + std::to_string(tick.stamp().run_id()) + ", expected " +
-                 std::to_string(run_id_.load()));
-    }
+    reject(topics::kTick, info, RejectReason::kOtherRun, [&] {
+      return "run " + std::to_string(tick.stamp().run_id()) + ", expected " +
+             std::to_string(run_id_.load());
+    });
     return;
   }
   switch (tick.kind()) {
@@ -794,16 +933,20 @@ bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
                                const dds::SampleInfo& info,
                                std::optional<std::uint64_t> expected_step) {
   if (stamp.run_id() != run_id_.load()) {
-    reject(
-        topic, info,
-        "run " + std::to_string(stamp.run_id()) + ", expected " + std::to_string(run_id_.load()));
+    reject(topic, info, RejectReason::kOtherRun, [&] {
+      return "run " + std::to_string(stamp.run_id()) + ", expected " +
+             std::to_string(run_id_.load());
+    });
     return false;
   }
   if (expected_step && stamp.step() != *expected_step) {
-    reject(topic, info,
-           "step " + std::to_string(stamp.step()) + ", expected " + std::to_string(*expected_step));
-    if (realtime() && stamp.step() > *expected_step && known_writer(topic, info) &&
-        !ended_.load()) {
+    reject(topic, info, RejectReason::kStep, [&] {
+      return "step " + std::to_string(stamp.step()) + ", expected " +
+             std::to_string(*expected_step);
+    });
+    const char* role = topics::writer_role(topic);
+    if (realtime() && stamp.step() > *expected_step && role != nullptr &&
+        roles_.is_holder(role, prefix_of(info)) && !ended_.load()) {
       // The topic's own writer is past the step this participant waits for: the writer's history
       // (kRealtimeDataDepth samples) overflowed while this participant was behind, and the step
       // is lost for good. Waiting would end only at the step timeout, rejecting every later
@@ -816,15 +959,23 @@ bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
     return false;
   }
   if (stamp.t_ns() != static_cast<std::int64_t>(stamp.step()) * run_config_.dt_ns()) {
-    reject(topic, info, "t_ns " + std::to_string(stamp.t_ns()) + " is not step x dt");
+    reject(topic, info, RejectReason::kStep,
+           [&] { return "t_ns " + std::to_string(stamp.t_ns()) + " is not step x dt"; });
     return false;
   }
   return true;
 }
 
-void NodeRuntime::reject(const char* topic, const dds::SampleInfo& info, const std::string& why) {
-  rejected_.fetch_add(1);
-  log_->warn("rejected {} sample from writer {}: {}", topic, dds::writer_guid(info), why);
+void NodeRuntime::reject(const char* topic, const dds::SampleInfo& info, RejectReason reason,
+                         const std::function<std::string()>& why) noexcept {
+  if (!rejections_.count(topic, writer_of(info), reason)) return;
+  try {
+    log_->warn("rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
+               "once-a-second summary)",
+               topic, dds::writer_guid(info), why(), to_string(reason));
+  } catch (...) {
+    // Logging failed (out of memory): the rejection is counted all the same.
+  }
 }
 
 void NodeRuntime::end(int exit_code, const std::string& reason) {

@@ -82,14 +82,19 @@ std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::
   logger->set_level(spdlog::level::from_str(level));
   logger->flush_on(spdlog::level::warn);
   // The process's first logger is also spdlog's default (which registers it), for library code
-  // such as the DDS endpoints.
-  static std::once_flag default_set;
-  bool made_default = false;
-  std::call_once(default_set, [&] {
-    spdlog::set_default_logger(logger);
-    made_default = true;
-  });
-  if (!made_default) spdlog::register_logger(logger);
+  // such as the DDS endpoints; so is a logger made again under the default's name after it was
+  // dropped (hil-run re-makes its own with a log file), since dropping the default leaves none.
+  static std::mutex default_mutex;
+  static bool default_set = false;
+  {
+    std::lock_guard<std::mutex> lock(default_mutex);
+    if (!default_set || spdlog::default_logger() == nullptr) {
+      spdlog::set_default_logger(logger);
+      default_set = true;
+    } else {
+      spdlog::register_logger(logger);
+    }
+  }
   // Log files are read while a run goes on (tail -f, the tests): flush the rest every second.
   static const bool periodic_flush = [] {
     spdlog::flush_every(std::chrono::seconds(1));

@@ -301,6 +301,25 @@ void print_summary(const nlohmann::json& m) {
     std::printf("%-12s %8s  %-20s %10s %9s\n", name.c_str(), pid.c_str(),
                 p["exit"].get<std::string>().c_str(), rss.c_str(), rejected.c_str());
   }
+  // Why samples were not used, where any were (a foreign participant on the domain, most often).
+  for (const auto& [name, p] : m["processes"].items()) {
+    if (!p.contains("rejected_by_reason") || !p["rejected_by_reason"].is_object() ||
+        p["rejected_by_reason"].empty()) {
+      continue;
+    }
+    std::string reasons;
+    for (const auto& [reason, count] : p["rejected_by_reason"].items()) {
+      reasons += (reasons.empty() ? "" : ", ") + reason + " " +
+                 std::to_string(count.get<std::uint64_t>());
+    }
+    const std::uint64_t foreign =
+        p["foreign_writers"].is_null() ? 0 : p["foreign_writers"].get<std::uint64_t>();
+    std::string line = reasons;
+    if (foreign > 0) {
+      line += " (" + std::to_string(foreign) + " foreign writer" + (foreign == 1 ? "" : "s") + ")";
+    }
+    std::printf("%-12s rejected: %s\n", name.c_str(), line.c_str());
+  }
   print_loop_health(m);
   if (m.contains("warnings")) {
     for (const auto& w : m["warnings"]) std::printf("WARNING: %s\n", w.get<std::string>().c_str());
@@ -884,6 +903,8 @@ int main(int argc, char** argv) {
   // Close the recording, delete the recorder's DDS entities, then the shared-memory leftovers.
   std::map<std::string, launcher::PeerStatus> peers;
   std::uint64_t recorder_rejected = 0;
+  nlohmann::json recorder_reasons = nlohmann::json::object();
+  std::uint64_t recorder_foreign = 0;
   if (recorder) {
     if (!recorder->complete()) {
       if (const std::string pending = recorder->describe_pending(); !pending.empty()) {
@@ -893,6 +914,18 @@ int main(int argc, char** argv) {
     recorder->close();
     peers = recorder->peers();
     recorder_rejected = recorder->rejected();
+  }
+  if (runtime) {
+    const auto counts = runtime->rejections().by_reason();
+    for (std::size_t i = 0; i < counts.size(); ++i) {
+      if (counts[i] != 0) {
+        recorder_reasons[common::to_string(static_cast<common::RejectReason>(i))] = counts[i];
+      }
+    }
+    recorder_foreign = runtime->rejections().foreign_writers();
+    if (const std::uint64_t undecodable = common::dds::undecodable_samples(); undecodable > 0) {
+      recorder_reasons["undecodable"] = undecodable;
+    }
   }
   const std::uint64_t run_id = runtime ? runtime->run_id() : 0;
   runtime.reset();  // deleted, or retired over UDP (the process then ends with _Exit, below)
@@ -978,6 +1011,18 @@ int main(int argc, char** argv) {
     const auto it = peers.find(name);
     return it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.rejected);
   };
+  // By reason (docs/topics.md, "Checks on every sample"), as each process's last status said.
+  auto reasons_of = [&](const std::string& name) -> nlohmann::json {
+    const auto it = peers.find(name);
+    if (it == peers.end()) return nullptr;
+    nlohmann::json reasons = nlohmann::json::object();
+    for (const auto& [reason, count] : it->second.rejected_by_reason) reasons[reason] = count;
+    return reasons;
+  };
+  auto foreign_of = [&](const std::string& name) -> nlohmann::json {
+    const auto it = peers.find(name);
+    return it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.foreign_writers);
+  };
   for (const auto& child : children) {
     processes[child.name] = {{"pid", child.pid},
                              {"external", false},
@@ -988,6 +1033,8 @@ int main(int argc, char** argv) {
                              {"involuntary_switches", child.involuntary_switches},
                              {"exit_unix_ns", child.exit_unix_ns},
                              {"rejected_samples", rejected_of(child.name)},
+                             {"rejected_by_reason", reasons_of(child.name)},
+                             {"foreign_writers", foreign_of(child.name)},
                              {"log", child.name + ".log"}};
   }
   for (const char* name : kNodeNames) {
@@ -1003,6 +1050,8 @@ int main(int argc, char** argv) {
                                          common::lifecycle_state_name(it->second.state)},
         {"max_rss_kb", nullptr},
         {"rejected_samples", rejected_of(name)},
+        {"rejected_by_reason", reasons_of(name)},
+        {"foreign_writers", foreign_of(name)},
         {"log", nullptr}};
   }
   processes[common::names::kRecorder] = {
@@ -1014,6 +1063,8 @@ int main(int argc, char** argv) {
       {"voluntary_switches", recorder_usage.ru_nvcsw},
       {"involuntary_switches", recorder_usage.ru_nivcsw},
       {"rejected_samples", recorder_rejected},
+      {"rejected_by_reason", recorder_reasons},
+      {"foreign_writers", recorder_foreign},
       {"log", "recorder.log"}};
   m["processes"] = processes;
   common::write_file_atomic(run_dir + "/metrics.json", m.dump(2) + "\n");

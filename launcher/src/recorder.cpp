@@ -46,10 +46,11 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
   state_reader_ = participant.make_reader<hil::PlantState, hil::PlantStatePubSubType>(
       common::topics::kPlantState, qos,
       [this](const hil::PlantState& s, const common::dds::SampleInfo& info) {
+        if (!runtime_.accept_writer(common::topics::kPlantState, info)) return;
         if (options_.on_state) options_.on_state(s, info);
         if (!finite({s.gamma_rad(), s.theta_rad(), s.q_radps(), s.alpha_rad(), s.d_w_radps(),
                      s.d_n_radps2()})) {
-          runtime_.reject(common::topics::kPlantState, info,
+          runtime_.reject(common::topics::kPlantState, info, common::RejectReason::kValue,
                           "non-finite state at step " + std::to_string(s.stamp().step()));
           return;
         }
@@ -62,11 +63,12 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
   output_reader_ = participant.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
       common::topics::kActuatorOutput, qos,
       [this](const hil::ActuatorOutput& s, const common::dds::SampleInfo& info) {
+        if (!runtime_.accept_writer(common::topics::kActuatorOutput, info)) return;
         if (options_.on_output) options_.on_output(s, info);
         // The actuator's safe command at the end of the run (status bit 16): not a step's output.
         if ((s.status() & 16u) != 0u) return;
         if (!finite({s.delta_rad(), s.u_rad()})) {
-          runtime_.reject(common::topics::kActuatorOutput, info,
+          runtime_.reject(common::topics::kActuatorOutput, info, common::RejectReason::kValue,
                           "non-finite output at step " + std::to_string(s.stamp().step()));
           return;
         }
@@ -84,10 +86,11 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
       participant.make_reader<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
           common::topics::kDiagnostics, qos,
           [this](const hil::ControllerDiagnostics& s, const common::dds::SampleInfo& info) {
+            if (!runtime_.accept_writer(common::topics::kDiagnostics, info)) return;
             if (options_.on_diagnostics) options_.on_diagnostics(s, info);
             if (!finite({s.u_rad(), s.gamma_d_rad()})) {
               runtime_.reject(
-                  common::topics::kDiagnostics, info,
+                  common::topics::kDiagnostics, info, common::RejectReason::kValue,
                   "non-finite u or gamma_d at step " + std::to_string(s.stamp().step()));
               return;
             }
@@ -100,7 +103,9 @@ Recorder::Recorder(common::NodeRuntime& runtime, const common::Scenario& scenari
   status_reader_ =
       participant.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
           common::topics::kStatus, common::dds::status_qos(64),
-          [this](const hil::ParticipantStatus& s, const common::dds::SampleInfo&) {
+          [this](const hil::ParticipantStatus& s, const common::dds::SampleInfo& info) {
+            // The summary of the run describes the run's participants, not whoever says so.
+            if (!runtime_.from_role_holder(s.participant().to_string(), info)) return;
             on_status(s);
           });
 }
@@ -133,17 +138,8 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
     // e.g. the plant's state after the last step (real time): in flight, used by nobody
     return nullptr;
   }
-  // One writer per topic: the first that delivered a sample of this run. Another writer on the same
-  // topic (a stray process, an injected sample) is rejected, whatever it says.
-  auto& pinned = writers_[topic];
-  if (!pinned) {
-    pinned = info.publication_handle;
-  } else if (!(*pinned == info.publication_handle)) {
-    runtime_.reject(name, info,
-                    "not the writer of this run's " + std::string(name) + " (step " +
-                        std::to_string(step) + ")");
-    return nullptr;
-  }
+  // The writer was checked first (NodeRuntime::accept_writer): only the run's participant of the
+  // topic's role gets here.
   if (!options_.reliable && step < steps_) {
     // Best effort: a step already given up is not a bad sample, only a late one; a step beyond
     // the window gives up the oldest ones (their samples were lost while this one came).
@@ -153,7 +149,7 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
   }
   const std::uint64_t first = next_step_.load();
   if (step < first || step >= first + kWindow || step >= steps_) {
-    runtime_.reject(name, info,
+    runtime_.reject(name, info, common::RejectReason::kStep,
                     "step " + std::to_string(step) + " outside [" + std::to_string(first) + ", " +
                         std::to_string(first + kWindow) + ")");
     return nullptr;
@@ -165,7 +161,8 @@ Recorder::Slot* Recorder::admit(Topic topic, const hil::StepStamp& stamp,
   }
   const unsigned bit = 1u << topic;
   if ((slot.mask & bit) != 0) {
-    runtime_.reject(name, info, "second sample for step " + std::to_string(step));
+    runtime_.reject(name, info, common::RejectReason::kDuplicate,
+                    "second sample for step " + std::to_string(step));
     return nullptr;
   }
   slot.mask |= bit;
@@ -293,6 +290,11 @@ void Recorder::on_status(const hil::ParticipantStatus& status) {
   peer.run_id = status.run_id();
   peer.last_step = status.last_step();
   peer.rejected = status.rejected_samples();
+  peer.rejected_by_reason.clear();
+  for (const auto& count : status.rejected_by_reason()) {
+    peer.rejected_by_reason[count.reason().to_string()] = count.count();
+  }
+  peer.foreign_writers = status.foreign_writers();
   peer.pid = status.pid();
   peer.host = status.host().to_string();
   peer.message = status.message().to_string();
@@ -383,6 +385,10 @@ int Recorder::run(std::string& error) {
   // READY only once the writers of all three topics are matched: a reliable volatile writer does
   // not deliver to a reader it has not matched yet. The wait lasts as long as the clock's (its
   // TICK_STOP ends it), bounded by the runtime's match timeout.
+  for (const char* role : {common::names::kPlant, common::names::kActuator,
+                           common::names::kController}) {
+    runtime_.require_role(role);
+  }
   runtime_.set_peer_check([this]() -> std::string {
     std::string missing;
     auto add = [&](const char* who, const char* topic, std::size_t matched) {

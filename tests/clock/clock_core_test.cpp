@@ -13,6 +13,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -113,6 +114,7 @@ class FakeTransport : public hil::clock::ClockTransport {
 // granted (lockstep) or ticked (real time) to the acknowledging ones.
 struct FakePeer {
   std::string name;
+  hil::common::GuidPrefix prefix{};  // its DDS participant (set by the harness: one per peer)
   std::int32_t pid = 100;
   bool alive = true;             // sends heartbeats
   bool acks = true;              // acknowledges steps
@@ -127,7 +129,13 @@ class Harness {
   explicit Harness(ClockSettings settings)
       : transport(env), window_(settings.window), settings_(std::move(settings)) {
     settings_.run_id = kRunId;
-    for (const auto& name : settings_.required) peers.push_back({name});
+    for (const auto& name : settings_.required) {
+      FakePeer peer{name};
+      peer.prefix[0] = 0x01;
+      peer.prefix[1] = 0x0f;
+      peer.prefix[11] = static_cast<std::uint8_t>(peers.size() + 1);
+      peers.push_back(peer);
+    }
     env.world = [this] { act(); };
   }
 
@@ -157,21 +165,7 @@ class Harness {
     }
     if (now - last_heartbeat_ >= 100 * kMs) {
       last_heartbeat_ = now;
-      for (auto& p : peers) {
-        if (!p.alive) continue;
-        if (stopped_) {
-          p.state = LifecyclePhase::kFinished;
-        } else if (running_ && p.state == LifecyclePhase::kReady) {
-          p.state = LifecyclePhase::kRunning;
-        }
-        PeerStatus s;
-        s.name = p.name;
-        s.run_id = p.run_id == 0 ? kRunId : p.run_id;
-        s.state = p.state;
-        s.host = "host";
-        s.pid = p.pid;
-        core().on_status(s);
-      }
+      heartbeat();
     }
     if (settings_.realtime || stopped_) return;
     // Lockstep: each acknowledging participant acks the next granted step (steps_per_wake of them).
@@ -196,6 +190,26 @@ class Harness {
     }
   }
 
+  // One status of every live peer.
+  void heartbeat() {
+    for (auto& p : peers) {
+      if (!p.alive) continue;
+      if (stopped_) {
+        p.state = LifecyclePhase::kFinished;
+      } else if (running_ && p.state == LifecyclePhase::kReady) {
+        p.state = LifecyclePhase::kRunning;
+      }
+      PeerStatus s;
+      s.name = p.name;
+      s.run_id = p.run_id == 0 ? kRunId : p.run_id;
+      s.state = p.state;
+      s.host = "host";
+      s.pid = p.pid;
+      s.prefix = p.prefix;
+      core().on_status(s);
+    }
+  }
+
   // The last step every acknowledging participant acknowledged, as the fake participants know it.
   std::int64_t completed() {
     std::int64_t c = std::numeric_limits<std::int64_t>::max();
@@ -203,9 +217,16 @@ class Harness {
     return c;
   }
 
+  // An ack naming `name`, from that peer's participant unless `from` says another one.
   void ack(const std::string& name, std::uint64_t step, bool ok = true,
-           std::uint64_t run_id = kRunId, std::int64_t arrived = -1) {
+           std::uint64_t run_id = kRunId, std::int64_t arrived = -1,
+           std::optional<hil::common::GuidPrefix> from = std::nullopt) {
     StepAckSample a;
+    for (const auto& p : peers) {
+      if (p.name == name) a.prefix = p.prefix;
+    }
+    if (from) a.prefix = *from;
+    a.guid[11] = a.prefix[11];
     a.participant = name;
     a.run_id = run_id;
     a.step = step;
@@ -329,6 +350,7 @@ TEST(ClockCoreLockstep, CumulativeAcksKeepTheWindowMoving) {
 TEST(ClockCoreLockstep, AcksOutsideTheGrantOrOfAnotherRunAreNotCounted) {
   Harness h(lockstep(20, 1));  // plant and recorder acknowledge
   h.env.world = nullptr;       // no automatic participants: this test sends everything itself
+  h.heartbeat();               // who is who (the wait for READY)
   h.core().start();
   ASSERT_EQ(h.transport.steps().size(), 1u);  // tick 0
   h.ack("plant", 0, true, /*run_id=*/7);      // another run
@@ -340,6 +362,27 @@ TEST(ClockCoreLockstep, AcksOutsideTheGrantOrOfAnotherRunAreNotCounted) {
   h.ack("recorder", 0);
   ASSERT_EQ(h.transport.steps().size(), 2u);
   EXPECT_EQ(h.transport.steps().back().step, 1u);
+}
+
+TEST(ClockCoreLockstep, AnAckFromAnotherParticipantThanTheOneItNamesIsForeign) {
+  Harness h(lockstep(20, 1));
+  h.env.world = nullptr;
+  h.heartbeat();
+  h.core().start();
+  ASSERT_EQ(h.transport.steps().size(), 1u);
+  hil::common::GuidPrefix stranger{};
+  stranger[11] = 0xEE;
+  // A stranger acks step 0 for both acknowledging participants: nothing completes.
+  h.ack("plant", 0, true, Harness::kRunId, -1, stranger);
+  h.ack("recorder", 0, true, Harness::kRunId, -1, stranger);
+  EXPECT_EQ(h.transport.steps().size(), 1u) << "a foreign ack completed a step";
+  const auto counts = h.core().rejections().by_reason();
+  EXPECT_EQ(counts[static_cast<std::size_t>(hil::common::RejectReason::kForeignWriter)], 2u);
+  EXPECT_EQ(h.core().rejections().foreign_writers(), 1u);
+  // The run's own acks still do.
+  h.ack("plant", 0);
+  h.ack("recorder", 0);
+  ASSERT_EQ(h.transport.steps().size(), 2u);
 }
 
 TEST(ClockCoreLockstep, AFailedStepAbortsNamingTheParticipant) {
@@ -430,6 +473,7 @@ TEST(ClockCoreLockstep, AnErrorStatusAbortsTheRun) {
       s.message = "guard tripped";
       s.host = "host";
       s.pid = 100;
+      s.prefix = h.peer("controller").prefix;
       h.core().on_status(s);
     }
   };
@@ -458,12 +502,35 @@ TEST(ClockCoreWait, TwoProcessesInOneRoleAreRefusedNamingBoth) {
     second.state = LifecyclePhase::kReady;
     second.host = "rig-pc";
     second.pid = 200;
+    second.prefix[11] = 0xEE;
     h.core().on_status(second);
   };
   EXPECT_EQ(h.core().run(), 1);
   EXPECT_EQ(h.core().abort_reason(),
-            "two participants named plant in this run: pid 100 on host and pid 200 on rig-pc "
-            "(stop one of them)");
+            "two participants named plant in this run: pid 100 on host (participant "
+            "01.0f.00.00.00.00.00.00.00.00.00.03) and pid 200 on rig-pc (participant "
+            "00.00.00.00.00.00.00.00.00.00.00.ee) (stop one of them)");
+  EXPECT_TRUE(h.transport.steps().empty()) << "no step may be granted";
+}
+
+TEST(ClockCoreWait, AForgedStatusWithTheSamePidIsASecondParticipant) {
+  // A stranger copies the plant's pid and host into its status: its GUID prefix still differs.
+  Harness h(lockstep(10, 4));
+  h.env.world = [&] {
+    h.act();
+    PeerStatus forged;
+    forged.name = "plant";
+    forged.run_id = Harness::kRunId;
+    forged.state = LifecyclePhase::kReady;
+    forged.host = "host";
+    forged.pid = 100;
+    forged.prefix[11] = 0xEE;
+    h.core().on_status(forged);
+  };
+  EXPECT_EQ(h.core().run(), 1);
+  EXPECT_NE(h.core().abort_reason().find("two participants named plant in this run"),
+            std::string::npos)
+      << h.core().abort_reason();
   EXPECT_TRUE(h.transport.steps().empty()) << "no step may be granted";
 }
 

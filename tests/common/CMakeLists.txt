@@ -16,3 +16,4 @@ endif()
 
 hil_add_gtest(NAME timing_test SOURCES timing_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)
 hil_add_gtest(NAME lifecycle_test SOURCES lifecycle_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)
+hil_add_gtest(NAME trust_test SOURCES trust_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)

@@ -3,11 +3,15 @@
 # one; every wait is bounded; processes and /dev/shm files are cleaned up. Label: integration.
 add_executable(hil-inject hil_inject.cpp)
 target_link_libraries(hil-inject PRIVATE hil::node hil::warnings)
+# A hostile participant (tests/distributed/containment.sh): the contract's types and the participant
+# factory only, none of the nodes' code.
+add_executable(hil-intruder hil_intruder.cpp)
+target_link_libraries(hil-intruder PRIVATE hil::dds hil::warnings)
 add_executable(hil-shm-check hil_shm_check.cpp)
 target_link_libraries(hil-shm-check PRIVATE hil::launcher hil::warnings)
-set_target_properties(hil-inject hil-shm-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+set_target_properties(hil-inject hil-intruder hil-shm-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-inject hil-shm-check)
+set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-inject hil-intruder hil-shm-check)
 set(HIL_DISTRIBUTED_ENV
   HIL_BIN=${CMAKE_BINARY_DIR}/bin
   HIL_TEST_BIN=${CMAKE_BINARY_DIR}/tests

@@ -1,5 +1,7 @@
 #include "hil/common/dds/endpoint.hpp"
 
+#include <mutex>
+#include <set>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
@@ -10,6 +12,8 @@ namespace fdds = eprosima::fastdds::dds;
 using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
+
+std::atomic<std::uint64_t> g_undecodable{0};  // dds::undecodable_samples()
 
 eprosima::fastrtps::Duration_t to_duration(std::chrono::milliseconds value) {
   if (value.count() < 0) {
@@ -44,8 +48,20 @@ std::string writer_guid(const eprosima::fastrtps::rtps::InstanceHandle_t& public
   return guid_string(eprosima::fastrtps::rtps::iHandle2GUID(publication_handle));
 }
 
+std::array<std::uint8_t, 16> writer_guid_bytes(const SampleInfo& info) {
+  const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle);
+  std::array<std::uint8_t, 16> bytes{};
+  for (std::size_t i = 0; i < 12; ++i) bytes[i] = guid.guidPrefix.value[i];
+  for (std::size_t i = 0; i < 4; ++i) bytes[12 + i] = guid.entityId.value[i];
+  return bytes;
+}
+
 std::string writer_guid(const SampleInfo& info) {
   return writer_guid(info.publication_handle);
+}
+
+std::uint64_t undecodable_samples() {
+  return g_undecodable.load();
 }
 
 std::string to_string(PeerLost::Reason reason) {
@@ -54,8 +70,43 @@ std::string to_string(PeerLost::Reason reason) {
 
 namespace detail {
 
-void log_callback_error(const std::string& topic, const char* what) {
-  spdlog::error("dds: on_data callback of topic '{}' threw: {}", topic, what);
+namespace {
+// The process's logger for what the endpoints report from Fast DDS threads. A copy of the
+// shared pointer, taken under spdlog's registry lock: it may be null (a process that dropped
+// its default logger, as hil-run once did: every such call then crashed it) and it stays valid
+// while used even if the default is replaced meanwhile.
+template <class... Args>
+void report_warning(fmt::format_string<Args...> format, Args&&... args) noexcept {
+  try {
+    if (auto logger = spdlog::default_logger()) logger->warn(format, std::forward<Args>(args)...);
+  } catch (...) {
+  }
+}
+}  // namespace
+
+void note_undecodable(const char* type_name) noexcept {
+  g_undecodable.fetch_add(1);
+  try {
+    static std::mutex mutex;
+    static std::set<std::string> seen;  // bounded: one entry per contract type name
+    std::lock_guard<std::mutex> lock(mutex);
+    if (seen.size() < 64 && seen.insert(type_name != nullptr ? type_name : "").second) {
+      report_warning(
+          "dds: a sample of type {} did not deserialize (a foreign writer's garbage or another "
+          "encoding): dropped; further ones are only counted",
+          type_name != nullptr ? type_name : "?");
+    }
+  } catch (...) {
+  }
+}
+
+void log_callback_error(const std::string& topic, const char* what) noexcept {
+  try {
+    if (auto logger = spdlog::default_logger()) {
+      logger->error("dds: reading a sample of topic '{}' failed: {}", topic, what);
+    }
+  } catch (...) {
+  }
 }
 
 // ---------------------------------------------------------------------------------------- writer
@@ -125,8 +176,8 @@ void WriterCore::on_publication_matched(fdds::DataWriter* /*writer*/,
     } else if (info.current_count_change < 0) {
       matched_readers_.erase(reader);
     }
-    if (info.current_count_change < 0) {
-      callback = on_reader_lost_;
+    if (info.current_count_change < 0 && writer_.load() != nullptr) {
+      callback = on_reader_lost_;  // not once detached: its owner may be gone
     }
   }
   matched_changed_.notify_all();
@@ -151,9 +202,12 @@ void WriterCore::on_liveliness_lost(fdds::DataWriter* /*writer*/,
 
 void WriterCore::on_offered_incompatible_qos(fdds::DataWriter* /*writer*/,
                                              const fdds::OfferedIncompatibleQosStatus& status) {
-  incompatible_qos_.fetch_add(1);
-  spdlog::warn("dds: writer on '{}' found a reader with incompatible QoS (policy id {})", topic_,
-               static_cast<int>(status.last_policy_id));
+  // A foreign reader can trigger this as often as it likes: counted always, logged the first time.
+  if (incompatible_qos_.fetch_add(1) != 0) return;
+  report_warning(
+      "dds: writer on '{}' found a reader with incompatible QoS (policy id {}; not matched, "
+      "further ones only counted)",
+      topic_, static_cast<int>(status.last_policy_id));
 }
 
 // ---------------------------------------------------------------------------------------- reader
@@ -262,6 +316,8 @@ void ReaderCore::set_on_writer_lost(PeerLostCallback callback) {
 }
 
 void ReaderCore::on_data_available(fdds::DataReader* reader) {
+  // Detached (its participant closed the readers): inert, whatever Fast DDS still delivers.
+  if (reader_.load() == nullptr) return;
   if (on_data_) {
     on_data_(reader);
   }
@@ -275,8 +331,8 @@ void ReaderCore::on_data_available(fdds::DataReader* reader) {
 void ReaderCore::on_sample_lost(fdds::DataReader* /*reader*/,
                                 const fdds::SampleLostStatus& status) {
   samples_lost_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
-  spdlog::warn("{}: {} sample(s) lost by this reader ({} in all)", topic_,
-               status.total_count_change, status.total_count);
+  report_warning("{}: {} sample(s) lost by this reader ({} in all)", topic_,
+                 status.total_count_change, status.total_count);
 }
 
 void ReaderCore::on_subscription_matched(fdds::DataReader* /*reader*/,
@@ -316,15 +372,18 @@ void ReaderCore::on_liveliness_changed(fdds::DataReader* /*reader*/,
 
 void ReaderCore::on_requested_incompatible_qos(fdds::DataReader* /*reader*/,
                                                const fdds::RequestedIncompatibleQosStatus& status) {
-  incompatible_qos_.fetch_add(1);
-  spdlog::warn("dds: reader on '{}' found a writer with incompatible QoS (policy id {})", topic_,
-               static_cast<int>(status.last_policy_id));
+  if (incompatible_qos_.fetch_add(1) != 0) return;
+  report_warning(
+      "dds: reader on '{}' found a writer with incompatible QoS (policy id {}; not matched, "
+      "further ones only counted)",
+      topic_, static_cast<int>(status.last_policy_id));
 }
 
 void ReaderCore::report(const PeerLost& event) {
   PeerLostCallback callback;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (reader_.load() == nullptr) return;  // detached: its owner may be gone
     callback = on_writer_lost_;
   }
   if (callback) {

@@ -22,6 +22,10 @@ namespace fdds = eprosima::fastdds::dds;
 using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
+void keep_until_exit(std::shared_ptr<void> listener) noexcept;
+}  // namespace
+
+namespace {
 constexpr int kMaxDomainId = 232;  // the largest id whose RTPS ports stay below 65535
 
 // Fast DDS 2.9.1 deadlocks when several participants of one process deliver their *built-in*
@@ -112,6 +116,24 @@ bool Participant::ReaderBook::is_reliable(const eprosima::fastrtps::rtps::GUID_t
 namespace {
 std::atomic<bool> g_retire_on_destroy{false};
 std::atomic<bool> g_retired_any{false};
+
+// Listener objects are never freed before the process ends. Fast DDS 2.9.1 calls some of them
+// from its discovery threads (incompatible QoS, matching) without the endpoint's lock, so
+// set_listener(nullptr) and a deletion do not wait for a callback already in progress; a foreign
+// participant can trigger those callbacks at any moment. A detached listener is inert (its
+// endpoint pointer is null) and costs a few hundred bytes: it is kept here instead of freed.
+// Deliberately leaked (never destroyed, not even by static destruction at exit).
+void keep_until_exit(std::shared_ptr<void> listener) noexcept {
+  static auto* kept = new std::vector<std::shared_ptr<void>>();  // NOLINT: leaked on purpose
+  static std::mutex mutex;
+  try {
+    std::lock_guard<std::mutex> lock(mutex);
+    kept->push_back(std::move(listener));
+  } catch (...) {
+    // Out of memory: leak the object outright rather than free it under a running callback.
+    new std::shared_ptr<void>(std::move(listener));  // NOLINT
+  }
+}
 }  // namespace
 
 void retire_participants_on_destroy() {
@@ -138,8 +160,10 @@ void Participant::retire() noexcept {
   // The DDS entities outlive this object: nothing of it may be called back.
   for (auto& core : writers_) {
     if (auto* writer = core->detach()) writer->set_listener(nullptr);
+    keep_until_exit(core);
   }
   participant_->set_listener(nullptr);
+  keep_until_exit(reader_book_);
   participant_ = nullptr;  // left to the process's end (exit_skipping_teardown)
   g_retired_any.store(true);
 }
@@ -189,6 +213,7 @@ void Participant::delete_readers_locked() noexcept {
       reader->set_listener(nullptr);
       subscriber_->delete_datareader(reader);
     }
+    keep_until_exit(core);
   }
   readers_.clear();
 }
@@ -204,6 +229,7 @@ void Participant::destroy() noexcept {
       writer->set_listener(nullptr);
       publisher_->delete_datawriter(writer);
     }
+    keep_until_exit(core);
   }
   writers_.clear();
   if (subscriber_ != nullptr) {
@@ -222,6 +248,7 @@ void Participant::destroy() noexcept {
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   participant_ = nullptr;
+  keep_until_exit(reader_book_);
   id_lease_.reset();  // the id is free again once its ports are closed
 }
 

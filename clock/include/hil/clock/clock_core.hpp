@@ -27,6 +27,7 @@
 
 #include "hil/common/lifecycle.hpp"
 #include "hil/common/timing.hpp"
+#include "hil/common/trust.hpp"
 
 namespace hil::clock {
 
@@ -44,6 +45,10 @@ struct PeerStatus {
   std::int32_t pid = 0;
   std::uint64_t stale_inputs = 0;  // steps computed from a stale rig sample (its watchdog)
   std::int64_t input_max_age_ns = 0;
+  // The GUID prefix of the status's writer: its DDS participant (all zero in tests that do not
+  // care). Two prefixes claiming one role are two participants; acks must come from the prefix
+  // whose status made it a participant of the run.
+  common::GuidPrefix prefix{};
 };
 
 // One acknowledgement (hil/clock/ack): `participant` finished step `step` (ok) or could not.
@@ -55,6 +60,8 @@ struct StepAckSample {
   // The writer's GUID, for the log: called only when the ack is rejected (formatting a GUID on
   // every ack would be work on the step's path for nothing), during on_ack.
   std::function<std::string()> writer;
+  common::GuidPrefix prefix{};           // the writer's participant (PeerStatus::prefix)
+  common::RejectionLog::Writer guid{};   // the writer, as the rejection log keys it
 };
 
 // The clock's side of the DDS domain.
@@ -150,6 +157,12 @@ class ClockCore {
 
   std::string abort_reason() const;
   std::uint64_t last_step() const { return last_step_.load(); }
+  // Acks not used (another run, a step out of order, a writer not the participant it names).
+  const common::RejectionLog& rejections() const { return rejections_; }
+  // The rejections since the last call, in words, or "" (the heartbeat logs it once a second).
+  std::string take_rejection_summary(std::int64_t now_ns) {
+    return rejections_.take_summary(now_ns);
+  }
   ClockTiming timing() const;
 
  private:
@@ -162,6 +175,7 @@ class ClockCore {
     std::int32_t pid = 0;
     std::uint64_t stale_inputs = 0;
     std::int64_t input_max_age_ns = 0;
+    common::GuidPrefix prefix{};
   };
   struct AckArrival {
     std::int64_t step = -1;
@@ -172,6 +186,9 @@ class ClockCore {
     std::int64_t published_ns = 0;
   };
 
+  // Counts a rejected ack; logs it in full if it is the first of its writer and reason.
+  void reject_ack(const StepAckSample& ack, common::RejectReason reason,
+                  const std::function<std::string()>& why);
   void on_lockstep_ack_locked(std::size_t who, const StepAckSample& ack);
   void on_realtime_ack_locked(std::size_t who, const StepAckSample& ack, std::int64_t arrived_ns);
   void grant_locked();
@@ -203,6 +220,7 @@ class ClockCore {
   std::map<std::string, std::size_t> rig_index_;
   std::vector<PeerView> rig_peers_;
   std::string duplicate_;  // "two participants named ..."
+  common::RejectionLog rejections_;
 
   mutable std::mutex step_mutex_;
   std::uint64_t current_step_ = 0;  // the last step ticked (lockstep: granted)

@@ -2,6 +2,7 @@
 // core and the nodes name the same things. names::check is defined in hil_node.
 #pragma once
 
+#include <cstring>
 #include <string>
 
 namespace hil::common {
@@ -31,6 +32,25 @@ inline constexpr const char* kActuatorCommand = "hil/actuator/command";
 inline constexpr const char* kActuatorOutput = "hil/actuator/output";
 inline constexpr const char* kReference = "hil/controller/reference";
 inline constexpr const char* kDiagnostics = "hil/controller/diagnostics";
+
+// The role whose participant alone may write `topic` in a run (docs/topics.md, "Who may write
+// what"): the clock for the run configuration and the ticks, the plant for its state, the
+// controller for its command, reference and diagnostics, the actuator for its output; nullptr for
+// the status and ack topics (every participant writes them) and any other topic.
+inline const char* writer_role(const char* topic) {
+  if (topic == nullptr) return nullptr;
+  if (std::strcmp(topic, kPlantState) == 0) return names::kPlant;
+  if (std::strcmp(topic, kActuatorOutput) == 0) return names::kActuator;
+  if (std::strcmp(topic, kActuatorCommand) == 0 || std::strcmp(topic, kReference) == 0 ||
+      std::strcmp(topic, kDiagnostics) == 0) {
+    return names::kController;
+  }
+  if (std::strcmp(topic, kTick) == 0 || std::strcmp(topic, kControl) == 0 ||
+      std::strcmp(topic, kRunConfig) == 0) {
+    return names::kClock;
+  }
+  return nullptr;
+}
 }  // namespace topics
 
 }  // namespace hil::common

@@ -30,6 +30,7 @@
 #include "hil/common/process.hpp"
 #include "hil/common/scenario.hpp"
 #include "hil/common/timing.hpp"
+#include "hil/common/trust.hpp"
 
 namespace hil::common {
 
@@ -94,6 +95,10 @@ const char* lifecycle_state_name(hil::LifecycleState state);
 // The IDL form of a lifecycle phase, and back (ParticipantStatus.state).
 hil::LifecycleState to_idl_state(LifecyclePhase phase);
 LifecyclePhase to_phase(hil::LifecycleState state);
+
+// ParticipantStatus.rejected_samples, rejected_by_reason and foreign_writers from a rejection
+// log, plus the samples of this process that did not deserialize (reason "undecodable").
+void fill_rejections(hil::ParticipantStatus& status, const RejectionLog& rejections);
 
 // The IDL form of a timing summary (TimingSummary.idl).
 hil::TimingSummary to_idl(const TimingStats& stats);
@@ -227,12 +232,22 @@ class NodeRuntime {
   void latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns);
   std::uint64_t stale_inputs() const { return stale_inputs_.load(); }
 
-  // One writer per data topic in a run: the first writer whose sample passed every check owns the
-  // topic; a valid sample from another writer (a second plant, a forgotten simulation next to the
-  // rig) fails the run naming both writers. Call after the sample's checks, before using it.
-  bool accept_writer(const char* topic, const dds::SampleInfo& info);
-  // Whether the sample's writer is the one that owns `topic` in this run (accept_writer).
-  bool known_writer(const char* topic, const dds::SampleInfo& info);
+  // Who may write each topic (docs/topics.md, "Who may write what"): only the participant that
+  // holds the topic's role in this run (the clock for ticks and the run configuration, the plant
+  // for hil/plant/state, ...), as its ParticipantStatus made it known and require_role() pinned
+  // it before READY. A sample from any other writer (another vendor's participant, a stray
+  // process, a second run on the domain) is never used: rejected as foreign_writer, counted, and
+  // logged once per writer. Call first thing on every sample. Any thread, cannot fail.
+  bool accept_writer(const char* topic, const dds::SampleInfo& info) noexcept;
+  // The node uses samples of `role`: READY waits until exactly one live participant of this run
+  // claims it (its status), and pins that one for the rest of the run. Call before READY. Two
+  // claimants are the clock's to refuse (it names both); the node waits meanwhile.
+  void require_role(const char* role);
+  // Whether a status (or any sample) that names `role` may be believed: true unless the role is
+  // pinned to another participant than the sample's writer (a foreign status that says "plant").
+  bool from_role_holder(const std::string& role, const dds::SampleInfo& info) const noexcept;
+  // The run's participant holding `role` (pinned), if any: for messages.
+  std::optional<RoleClaim> role_holder(const char* role) const { return roles_.pinned(role); }
   // Waits (bounded) until the status readers acknowledged the last status sample.
   void wait_status_delivered(std::chrono::milliseconds timeout);
   // A sample of step `step` came from a participant that computes only granted steps (the actuator,
@@ -244,8 +259,9 @@ class NodeRuntime {
     }
   }
   void set_last_step(std::uint64_t step) { last_step_.store(step); }
-  void count_rejected() { rejected_.fetch_add(1); }
-  std::uint64_t rejected() const { return rejected_.load(); }
+  // Samples not used: rejected by a check, or (process-wide) undecodable.
+  std::uint64_t rejected() const { return rejections_.total() + dds::undecodable_samples(); }
+  const RejectionLog& rejections() const { return rejections_; }
 
   // Checks a received sample's stamp: its run must be this run, and its step `expected_step`
   // (pass the step the node is computing). On a mismatch logs "rejected <topic> sample from writer
@@ -256,8 +272,15 @@ class NodeRuntime {
   // newer than `last_step` (if any); t_ns is the rig's own (not checked against step x dt).
   bool accept_rig_stamp(const hil::StepStamp& stamp, const char* topic, const dds::SampleInfo& info,
                         std::optional<std::uint64_t> last_step);
-  // Logs and counts a rejected sample with a reason (non-finite value, out of range ...).
-  void reject(const char* topic, const dds::SampleInfo& info, const std::string& why);
+  // Counts a rejected sample by reason and logs it, in full the first time for its (topic,
+  // writer, reason), then in the once-a-second summary (RejectionLog): a flood of bad samples
+  // costs a counter each, not a log line. `why` is built only for the line logged in full.
+  void reject(const char* topic, const dds::SampleInfo& info, RejectReason reason,
+              const std::function<std::string()>& why) noexcept;
+  void reject(const char* topic, const dds::SampleInfo& info, RejectReason reason,
+              const std::string& why) noexcept {
+    reject(topic, info, reason, [&why] { return why; });
+  }
 
   // Polls `condition` every 10 ms until it holds (true), or the timeout passes, the run ends or a
   // shutdown is requested (false). For bounded waits that must still react to TICK_STOP and
@@ -281,6 +304,8 @@ class NodeRuntime {
  private:
   void check_clock_alive();
   void check_latest_input();
+  void check_clock_conflict();
+  void log_rejections();
   void on_tick_sample(const hil::ClockTick& tick, const dds::SampleInfo& info);
   void end(int exit_code, const std::string& reason);
 
@@ -322,9 +347,10 @@ class NodeRuntime {
       0};  // tick 0 or the resume: silence counts from here
   std::atomic<std::uint64_t> stale_inputs_{0};
 
-  // The writer of each data topic (accept_writer); guarded by writers_mutex_.
-  std::mutex writers_mutex_;
-  std::vector<std::pair<const char*, eprosima::fastrtps::rtps::InstanceHandle_t>> topic_writers_;
+  // Who holds which role (accept_writer, require_role), and what was rejected.
+  RoleBook roles_;
+  RejectionLog rejections_;
+  std::vector<const char*> required_roles_;  // set before READY
 
   Scenario scenario_;
   hil::RunConfig run_config_;
@@ -333,8 +359,8 @@ class NodeRuntime {
   std::unique_ptr<StatusPublisher> status_;
   std::atomic<std::uint64_t> last_step_{0};
   std::atomic<std::uint64_t> latest_grant_{0};  // the highest TICK_STEP of this run (its grant)
-  std::atomic<std::uint64_t> rejected_{0};
   std::atomic<std::int64_t> clock_seen_ns_{0};  // monotonic ns of the clock's last heartbeat
+  std::int64_t last_rejection_summary_ns_ = 0;  // heartbeat thread only
 
   std::mutex end_mutex_;
   std::condition_variable end_changed_;

@@ -63,7 +63,7 @@ struct StepInputSpec {
   double max_age_periods = 5.0;
   double silence_s = 0.5;
   // "" if the sample's values can be used, else why not: rejected with that reason (logged with
-  // the topic and the writer, counted). Checked after the stamp, before the writer's ownership.
+  // the topic and the writer, counted). Checked after the writer's ownership and the stamp.
   std::function<std::string(const Sample&)> invalid;
   // The node's step k from `input`: core step, the step's writes stamped k, the ack. In the
   // barrier and kLatest it runs in a listener thread under the schedule's lock; in kOwnClock on the
@@ -115,6 +115,7 @@ class StepInput {
   // Creates the reader, subscribes to the ticks the schedule needs, arms the latest-sample
   // watchdog and starts the rig's own clock. Call once the node's writers exist, before READY.
   void start() {
+    rt_.require_role(spec_.producer);
     reader_ = rt_.participant().template make_reader<Sample, PubSubType>(
         spec_.topic, rt_.data_qos(),
         [this](const Sample& sample, const dds::SampleInfo& info) { on_sample(sample, info); });
@@ -179,9 +180,10 @@ class StepInput {
         if (!rt_.accept_stamp(sample.stamp(), spec_.topic, info, std::nullopt)) return false;
         const std::uint64_t step = sample.stamp().step();
         if (step < next_ || step >= next_ + kStepQueueDepth || queued_.count(step) != 0u) {
-          rt_.reject(spec_.topic, info,
-                     "step " + std::to_string(step) + " outside [" + std::to_string(next_) + ", " +
-                         std::to_string(next_ + kStepQueueDepth) + ") or repeated");
+          rt_.reject(spec_.topic, info, RejectReason::kStep, [&] {
+            return "step " + std::to_string(step) + " outside [" + std::to_string(next_) + ", " +
+                   std::to_string(next_ + kStepQueueDepth) + ") or repeated";
+          });
           return false;
         }
         return true;
@@ -199,16 +201,17 @@ class StepInput {
   }
 
   void on_sample(const Sample& sample, const dds::SampleInfo& info) {
+    // The writer first: a foreign participant's sample is never used, not even as the safe state.
+    if (!rt_.accept_writer(spec_.topic, info)) return;
     if (spec_.not_a_step && spec_.not_a_step(sample, info)) return;
     std::lock_guard<std::mutex> lock(mutex_);
     if (!accept_stamp(sample, info)) return;
     if (spec_.invalid) {
       if (const std::string why = spec_.invalid(sample); !why.empty()) {
-        rt_.reject(spec_.topic, info, why);
+        rt_.reject(spec_.topic, info, RejectReason::kValue, why);
         return;
       }
     }
-    if (!rt_.accept_writer(spec_.topic, info)) return;
     switch (mode_) {
       case StepMode::kOnInput:
         if (!stopped_.load()) {

@@ -44,6 +44,8 @@ struct PeerStatus {
   std::uint64_t run_id = 0;
   std::uint64_t last_step = 0;
   std::uint64_t rejected = 0;
+  std::map<std::string, std::uint64_t> rejected_by_reason;  // ParticipantStatus.rejected_by_reason
+  std::uint32_t foreign_writers = 0;
   std::int32_t pid = 0;
   std::string host;
   std::string message;
@@ -160,7 +162,6 @@ class Recorder {
   // Real time with free-running rigs: their topics are used as the latest sample, not by step.
   std::array<bool, kTopicCount> rig_topic_{};
   Slot latest_;  // latest_.mask: which rig topics have a sample
-  std::array<std::optional<eprosima::fastrtps::rtps::InstanceHandle_t>, kTopicCount> writers_;
   std::atomic<std::uint64_t> next_step_{0};
   std::atomic<std::uint64_t> recorded_{0};
   std::atomic<std::uint64_t> missing_{0};

@@ -3,6 +3,7 @@
 // and becomes inert (write/take return false) once its Participant is destroyed.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -34,6 +35,8 @@ std::string guid_prefix_string(const eprosima::fastrtps::rtps::GUID_t& guid);
 // The GUID of the writer of a received sample (for "rejected sample from writer X").
 std::string writer_guid(const SampleInfo& info);
 std::string writer_guid(const eprosima::fastrtps::rtps::InstanceHandle_t& publication_handle);
+// The 16 bytes of a received sample's writer GUID: its participant's GUID prefix is the first 12.
+std::array<std::uint8_t, 16> writer_guid_bytes(const SampleInfo& info);
 
 // A matched peer went away: reported on the reader (writer lost) or the writer (reader lost).
 struct PeerLost {
@@ -59,7 +62,31 @@ struct Received {
   SampleInfo info;
 };
 
+// Samples this process received that did not deserialize (garbage from a foreign writer under a
+// contract type's name, or another vendor's incompatible encoding): counted, never used.
+std::uint64_t undecodable_samples();
+
 namespace detail {
+
+// Counts one undecodable sample; logs the first of each type (any thread, cannot fail).
+void note_undecodable(const char* type_name) noexcept;
+
+// The generated type support with a deserializer that cannot throw: fastcdr throws on some
+// malformed input (a bool byte that is neither 0 nor 1, BadParamException) that the generated
+// code does not catch, and an exception out of take_next_sample would end a Fast DDS thread, and
+// the process. Such a sample is not taken as data (false: Fast DDS drops it).
+template <class PubSubType>
+class GuardedType final : public PubSubType {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      if (PubSubType::deserialize(payload, data)) return true;
+    } catch (...) {
+    }
+    note_undecodable(this->getName());
+    return false;
+  }
+};
 
 // Non-template state of a writer: its DDS entity, its listener, matched-reader bookkeeping.
 class WriterCore final : public eprosima::fastdds::dds::DataWriterListener {
@@ -170,7 +197,7 @@ class ReaderCore final : public eprosima::fastdds::dds::DataReaderListener {
   std::atomic<std::uint64_t> incompatible_qos_{0};
 };
 
-void log_callback_error(const std::string& topic, const char* what);
+void log_callback_error(const std::string& topic, const char* what) noexcept;
 
 }  // namespace detail
 
@@ -234,18 +261,26 @@ class Reader {
     }
     return [on_data = std::move(on_data),
             topic = std::move(topic)](eprosima::fastdds::dds::DataReader* reader) {
-      T sample;
-      SampleInfo info;
-      while (reader->take_next_sample(&sample, &info) ==
-             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data) {
-          continue;
+      // Nothing may escape into the Fast DDS thread: a sample a foreign writer made (garbage that
+      // the generated code fails to read) or a failing callback is logged and dropped.
+      try {
+        T sample;
+        SampleInfo info;
+        while (reader->take_next_sample(&sample, &info) ==
+               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+          if (!info.valid_data) {
+            continue;
+          }
+          try {
+            on_data(sample, info);
+          } catch (const std::exception& error) {
+            detail::log_callback_error(topic, error.what());
+          }
         }
-        try {
-          on_data(sample, info);
-        } catch (const std::exception& error) {
-          detail::log_callback_error(topic, error.what());
-        }
+      } catch (const std::exception& error) {
+        detail::log_callback_error(topic, error.what());
+      } catch (...) {
+        detail::log_callback_error(topic, "unknown exception");
       }
     };
   }
@@ -258,11 +293,15 @@ class Reader {
     }
     SampleInfo local;
     SampleInfo& out = info != nullptr ? *info : local;
-    while (reader->take_next_sample(&sample, &out) ==
-           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (out.valid_data) {
-        return true;
+    try {
+      while (reader->take_next_sample(&sample, &out) ==
+             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (out.valid_data) {
+          return true;
+        }
       }
+    } catch (const std::exception& error) {
+      detail::log_callback_error(topic(), error.what());
     }
     return false;
   }

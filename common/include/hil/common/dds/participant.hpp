@@ -53,7 +53,8 @@ class Participant {
   template <class T, class PubSubType>
   Writer<T, PubSubType> make_writer(const std::string& topic, const QosPreset& qos) {
     return Writer<T, PubSubType>(
-        create_writer(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), qos));
+        create_writer(topic, eprosima::fastdds::dds::TypeSupport(new detail::GuardedType<PubSubType>()),
+                      qos));
   }
 
   // A reader on `topic`. With `on_data`, every sample is handed to it in the listener thread (and
@@ -63,7 +64,9 @@ class Participant {
                                     typename Reader<T, PubSubType>::OnData on_data = {},
                                     WakeMode wake = WakeMode::kListener) {
     return Reader<T, PubSubType>(
-        create_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), qos, wake,
+        create_reader(topic,
+                      eprosima::fastdds::dds::TypeSupport(new detail::GuardedType<PubSubType>()),
+                      qos, wake,
                       Reader<T, PubSubType>::hook_for(std::move(on_data), topic)));
   }
 
