@@ -187,6 +187,8 @@ class ClockNode : public hil::clock::ClockTransport {
                                                   status.run_id(run_id_);
                                                   status.last_step(core_->last_step());
                                                   fill_rejections(status, core_->rejections());
+                                                  status.incompatible_qos(
+                                                      participant_->incompatible_qos_count());
                                                   if (options_.realtime.realtime())
                                                     fill_timing(status);
                                                 },

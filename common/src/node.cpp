@@ -393,6 +393,7 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
         status.run_id(run_id_.load());
         status.last_step(last_step_.load());
         fill_rejections(status, rejections_);
+        status.incompatible_qos(participant_->incompatible_qos_count());
         if (self_free_running_) status.mode(hil::MODE_FREE_RUNNING);
         if (realtime()) {
           status.overruns(self_free_running_ ? rig_overruns_.load() : overruns_.load());

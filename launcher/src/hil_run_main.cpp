@@ -303,6 +303,13 @@ void print_summary(const nlohmann::json& m) {
   }
   // Why samples were not used, where any were (a foreign participant on the domain, most often).
   for (const auto& [name, p] : m["processes"].items()) {
+    const std::uint64_t incompatible = p.contains("incompatible_qos") && p["incompatible_qos"].is_number()
+                                           ? p["incompatible_qos"].get<std::uint64_t>()
+                                           : 0;
+    if (incompatible > 0) {
+      std::printf("%-12s %llu remote endpoint(s) with incompatible QoS (not matched)\n",
+                  name.c_str(), static_cast<unsigned long long>(incompatible));
+    }
     if (!p.contains("rejected_by_reason") || !p["rejected_by_reason"].is_object() ||
         p["rejected_by_reason"].empty()) {
       continue;
@@ -905,6 +912,7 @@ int main(int argc, char** argv) {
   std::uint64_t recorder_rejected = 0;
   nlohmann::json recorder_reasons = nlohmann::json::object();
   std::uint64_t recorder_foreign = 0;
+  std::uint64_t recorder_incompatible = 0;
   if (recorder) {
     if (!recorder->complete()) {
       if (const std::string pending = recorder->describe_pending(); !pending.empty()) {
@@ -923,6 +931,7 @@ int main(int argc, char** argv) {
       }
     }
     recorder_foreign = runtime->rejections().foreign_writers();
+    recorder_incompatible = runtime->participant().incompatible_qos_count();
     if (const std::uint64_t undecodable = common::dds::undecodable_samples(); undecodable > 0) {
       recorder_reasons["undecodable"] = undecodable;
     }
@@ -1023,6 +1032,11 @@ int main(int argc, char** argv) {
     const auto it = peers.find(name);
     return it == peers.end() ? nlohmann::json(nullptr) : nlohmann::json(it->second.foreign_writers);
   };
+  auto incompatible_of = [&](const std::string& name) -> nlohmann::json {
+    const auto it = peers.find(name);
+    return it == peers.end() ? nlohmann::json(nullptr)
+                             : nlohmann::json(it->second.incompatible_qos);
+  };
   for (const auto& child : children) {
     processes[child.name] = {{"pid", child.pid},
                              {"external", false},
@@ -1035,6 +1049,7 @@ int main(int argc, char** argv) {
                              {"rejected_samples", rejected_of(child.name)},
                              {"rejected_by_reason", reasons_of(child.name)},
                              {"foreign_writers", foreign_of(child.name)},
+                             {"incompatible_qos", incompatible_of(child.name)},
                              {"log", child.name + ".log"}};
   }
   for (const char* name : kNodeNames) {
@@ -1052,6 +1067,7 @@ int main(int argc, char** argv) {
         {"rejected_samples", rejected_of(name)},
         {"rejected_by_reason", reasons_of(name)},
         {"foreign_writers", foreign_of(name)},
+        {"incompatible_qos", incompatible_of(name)},
         {"log", nullptr}};
   }
   processes[common::names::kRecorder] = {
@@ -1065,6 +1081,7 @@ int main(int argc, char** argv) {
       {"rejected_samples", recorder_rejected},
       {"rejected_by_reason", recorder_reasons},
       {"foreign_writers", recorder_foreign},
+      {"incompatible_qos", recorder_incompatible},
       {"log", "recorder.log"}};
   m["processes"] = processes;
   common::write_file_atomic(run_dir + "/metrics.json", m.dump(2) + "\n");

@@ -295,6 +295,7 @@ void Recorder::on_status(const hil::ParticipantStatus& status) {
     peer.rejected_by_reason[count.reason().to_string()] = count.count();
   }
   peer.foreign_writers = status.foreign_writers();
+  peer.incompatible_qos = status.incompatible_qos();
   peer.pid = status.pid();
   peer.host = status.host().to_string();
   peer.message = status.message().to_string();

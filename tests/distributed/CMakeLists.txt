@@ -62,6 +62,13 @@ hil_distributed_test(missing_participant 60 missing.sh)
 hil_distributed_test(config_mismatch 60 mismatch.sh)
 hil_distributed_test(rejected_samples 120 inject.sh)
 hil_distributed_test(pause_resume 120 pause.sh)
+# A hostile domain (docs/topics.md, "Who may write what"): a stranger's participant does its worst.
+foreach(intrusion forge qos garbage churn)
+  hil_distributed_test(containment.${intrusion} 150 containment.sh ${intrusion})
+endforeach()
+foreach(role plant clock)
+  hil_distributed_test(containment.claim_${role} 150 containment.sh claim ${role})
+endforeach()
 # Real-time mode: overruns (soft: identical to hil-sim; hard: the run aborts) and free-running rigs.
 hil_distributed_test(realtime.stall_soft 120 realtime.sh stall soft)
 hil_distributed_test(realtime.stall_hard 120 realtime.sh stall hard)

@@ -24,7 +24,8 @@
 //
 // In every mode it prints "injecting" once its endpoints exist (and, for forge and claim, the run
 // id is known) and it has published a first round, then "delivered" once the run's readers
-// acknowledged that round (reliable modes). It goes on until the run's TICK_STOP, the run
+// acknowledged that round ("not delivered" after 10 s without; qos and churn deliver nothing and
+// say "delivered" at once). It goes on until the run's TICK_STOP, the run
 // configuration's writer leaving, SIGINT/SIGTERM or --timeout-s, and exits 0 (1 if it never
 // found a run).
 #include <algorithm>
@@ -75,14 +76,17 @@ struct Garbage {
 class GarbagePubSubType : public eprosima::fastdds::dds::TopicDataType {
  public:
   using type = Garbage;
-  explicit GarbagePubSubType(const std::string& type_name) {
+  // `max_size`: the contract type's own bound (its m_typeSize), so that the readers' histories
+  // take the samples in (a larger one is refused by Fast DDS before any code of ours sees it).
+  GarbagePubSubType(const std::string& type_name, std::uint32_t max_size) {
     setName(type_name.c_str());
-    m_typeSize = 1024 + 4;
+    m_typeSize = std::min<std::uint32_t>(max_size, 1024 + 4);
     m_isGetKeyDefined = false;
   }
+  std::size_t max_bytes() const { return m_typeSize > 4 ? m_typeSize - 4 : 0; }
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
     const auto* garbage = static_cast<Garbage*>(data);
-    const std::size_t n = std::min<std::size_t>(garbage->bytes.size(), 1024);
+    const std::size_t n = std::min<std::size_t>(garbage->bytes.size(), max_bytes());
     // A valid CDR encapsulation (little endian), then the bytes: the reader tries to read them.
     payload->data[0] = 0x00;
     payload->data[1] = 0x01;
@@ -97,9 +101,9 @@ class GarbagePubSubType : public eprosima::fastdds::dds::TopicDataType {
     return false;  // it reads nothing
   }
   std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override {
-    return [data] {
+    return [this, data] {
       return static_cast<std::uint32_t>(
-          4 + std::min<std::size_t>(static_cast<Garbage*>(data)->bytes.size(), 1024));
+          4 + std::min<std::size_t>(static_cast<Garbage*>(data)->bytes.size(), max_bytes()));
     };
   }
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
@@ -110,7 +114,7 @@ class GarbagePubSubType : public eprosima::fastdds::dds::TopicDataType {
 // A type of the same shape under a name no contract reader has: "another vendor's PlantState".
 class WrongTypePubSubType : public GarbagePubSubType {
  public:
-  WrongTypePubSubType() : GarbagePubSubType("vendor::PlantStateV2") {}
+  WrongTypePubSubType() : GarbagePubSubType("vendor::PlantStateV2", 256) {}
 };
 
 struct Options {
@@ -286,12 +290,12 @@ int forge(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time_p
   };
   one_round();
   say("injecting");
-  state.wait_for_acknowledgments(std::chrono::milliseconds(2000));
-  command.wait_for_acknowledgments(std::chrono::milliseconds(2000));
-  output.wait_for_acknowledgments(std::chrono::milliseconds(2000));
-  control.wait_for_acknowledgments(std::chrono::milliseconds(2000));
-  ack.wait_for_acknowledgments(std::chrono::milliseconds(2000));
-  say("delivered");
+  const auto wait = std::chrono::milliseconds(10000);
+  const bool delivered = state.wait_for_acknowledgments(wait) &&
+                         command.wait_for_acknowledgments(wait) &&
+                         output.wait_for_acknowledgments(wait) &&
+                         control.wait_for_acknowledgments(wait) && ack.wait_for_acknowledgments(wait);
+  say(delivered ? "delivered" : "not delivered");
   while (!run.over() && !Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
     one_round();
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -312,8 +316,8 @@ int claim(hdds::Participant& p, RunWatch& run, const std::string& role,
   std::uint64_t heartbeat = 0;
   status.write(status_as(role, run.run_id(), hil::STATE_READY, ++heartbeat));
   say("injecting");
-  status.wait_for_acknowledgments(std::chrono::milliseconds(2000));
-  say("delivered");
+  say(status.wait_for_acknowledgments(std::chrono::milliseconds(10000)) ? "delivered"
+                                                                         : "not delivered");
   while (!run.over() && !Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     status.write(status_as(role, run.run_id(), hil::STATE_READY, ++heartbeat));
@@ -436,9 +440,12 @@ int garbage(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time
   hdds::Participant own(p.transport(), p.domain_id(), "intruder-garbage");
   RawEndpoints raw(own);
   std::vector<fdds::DataWriter*> writers;
-  auto make = [&](const char* topic, const char* type_name) {
+  std::vector<std::size_t> max_bytes;
+  auto make = [&](const char* topic, const char* type_name, std::uint32_t max_size) {
     // The intruder's participant registers the contract type names itself, as garbage.
-    fdds::TypeSupport garbage_type(new GarbagePubSubType(type_name));
+    auto* support = new GarbagePubSubType(type_name, max_size);
+    const std::size_t limit = support->max_bytes();
+    fdds::TypeSupport garbage_type(support);
     auto* t = raw.topic(topic, garbage_type);
     fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
@@ -448,18 +455,23 @@ int garbage(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time
     if (std::strcmp(topic, topics::kRunConfig) == 0) {
       qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     }
-    if (auto* w = raw.writer(t, qos)) writers.push_back(w);
+    if (auto* w = raw.writer(t, qos)) {
+      writers.push_back(w);
+      max_bytes.push_back(limit);
+    }
   };
-  make(topics::kPlantState, "hil::PlantState");
-  make(topics::kActuatorCommand, "hil::ActuatorCommand");
-  make(topics::kActuatorOutput, "hil::ActuatorOutput");
-  make(topics::kReference, "hil::Reference");
-  make(topics::kDiagnostics, "hil::ControllerDiagnostics");
-  make(topics::kTick, "hil::ClockTick");
-  make(topics::kControl, "hil::ClockTick");
-  make(topics::kAck, "hil::StepAck");
-  make(topics::kRunConfig, "hil::RunConfig");
-  make(topics::kStatus, "hil::ParticipantStatus");
+  make(topics::kPlantState, "hil::PlantState", hil::PlantStatePubSubType().m_typeSize);
+  make(topics::kActuatorCommand, "hil::ActuatorCommand",
+       hil::ActuatorCommandPubSubType().m_typeSize);
+  make(topics::kActuatorOutput, "hil::ActuatorOutput", hil::ActuatorOutputPubSubType().m_typeSize);
+  make(topics::kReference, "hil::Reference", hil::ReferencePubSubType().m_typeSize);
+  make(topics::kDiagnostics, "hil::ControllerDiagnostics",
+       hil::ControllerDiagnosticsPubSubType().m_typeSize);
+  make(topics::kTick, "hil::ClockTick", hil::ClockTickPubSubType().m_typeSize);
+  make(topics::kControl, "hil::ClockTick", hil::ClockTickPubSubType().m_typeSize);
+  make(topics::kAck, "hil::StepAck", hil::StepAckPubSubType().m_typeSize);
+  make(topics::kRunConfig, "hil::RunConfig", hil::RunConfigPubSubType().m_typeSize);
+  make(topics::kStatus, "hil::ParticipantStatus", hil::ParticipantStatusPubSubType().m_typeSize);
   // Another vendor's type on the state topic: it must simply not match.
   {
     hdds::Participant other(p.transport(), p.domain_id(), "intruder-vendor");
@@ -471,12 +483,13 @@ int garbage(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time
   }
   std::fprintf(stderr, "hil-intruder: %zu garbage writers\n", writers.size());
   std::mt19937 random(12345);
-  std::uniform_int_distribution<int> length(0, 400), byte(0, 255);
+  std::uniform_int_distribution<int> byte(0, 255);
   std::uint64_t written = 0;
   auto one_round = [&] {
-    for (auto* w : writers) {
+    for (std::size_t i = 0; i < writers.size(); ++i) {
+      auto* w = writers[i];
       Garbage g;
-      g.bytes.resize(static_cast<std::size_t>(length(random)));
+      g.bytes.resize(std::uniform_int_distribution<std::size_t>(0, max_bytes[i])(random));
       for (auto& b : g.bytes) b = static_cast<std::uint8_t>(byte(random));
       // Half the time a plausible start: this run's id, then noise (gets past a first check).
       if (g.bytes.size() >= 8 && (written % 2) == 0) {
@@ -502,8 +515,13 @@ int garbage(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time
   }
   one_round();
   say("injecting");
-  for (auto* w : writers) w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
-  say("delivered");
+  bool delivered = true;
+  for (auto* w : writers) {
+    delivered = w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0)) ==
+                    eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+                delivered;
+  }
+  say(delivered ? "delivered" : "not delivered");
   while (!run.over() && !Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
     one_round();
     std::this_thread::sleep_for(std::chrono::milliseconds(2));

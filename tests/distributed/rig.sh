@@ -15,7 +15,8 @@
 #   two_plants     two hand-started plants: refused (before tick 0, or as soon as the second one
 #                  shows), naming both pids.
 #   second_writer  a valid PlantState of the run from a second writer (hil-inject --now) into a
-#                  paused lockstep run: the controller fails the run naming both writers.
+#                  paused lockstep run: it is not the run's plant, so the controller refuses the
+#                  sample (foreign_writer) and the run completes identical to hil-sim.
 #   late_external  --wait-timeout-s 20 and the external plant started after 11 s: the run
 #                  completes (the actuator and controller gave up after their own 10 s before).
 #   wrong_domain   the external plant on another domain: the failure names the domain to check and
@@ -143,6 +144,7 @@ case $case_name in
     ;;
   second_writer)
     short_scenario "$WORK/long.toml" 6
+    run_sim "$WORK/long.toml" "$WORK/sim"
     start launcher "$HIL_BIN/hil-run" "$WORK/long.toml" --out "$WORK/run" --no-figures --domain "$domain" --rtf 2
     launcher=$LAST_PID
     wait_until 60 rows_at_least "$WORK/run/timeseries.csv" 500 || fail "no progress: $(tail -n 20 "$out")"
@@ -150,14 +152,23 @@ case $case_name in
     paused_logged() { grep -q "paused at step" "$WORK/run/clock.log"; }
     wait_until 10 paused_logged || fail "the clock did not pause"
     step=$(grep -o "paused at step [0-9]*" "$WORK/run/clock.log" | grep -o "[0-9]*$")
-    # The controller waits for state step+1 (it has the plant's already): a second, valid one.
+    # The controller waits for state step+1 (it has the plant's already): a second, valid one,
+    # from a participant that is not the run's plant (hil-inject, participant "inject").
     start inject "$HIL_TEST_BIN/hil-inject" --domain "$domain" --now $((step + 1)) --timeout-s 20
     inject=$LAST_PID
     wait_exit "$inject" 30
     [ "$EXIT_STATUS" -eq 0 ] || fail "hil-inject exit $EXIT_STATUS: $(cat "$WORK/inject.out")"
     guid=$(sed -n 's/^writer //p' "$WORK/inject.out")
-    expect_failure_naming "two writers of hil/plant/state in run [0-9]+: [0-9a-f.|]+ \(first\) and $guid"
-    pass "paused at step $step; the second writer $guid was refused: the run failed naming both"
+    # hil-inject waited for its sample's acknowledgement: the controller has it.
+    refused() { grep -q "rejected hil/plant/state sample from writer $guid: not a writer of this run's plant" "$WORK/run/controller.log"; }
+    wait_until 10 refused || fail "the controller did not refuse writer $guid: $(grep rejected "$WORK/run/controller.log" | head -3)"
+    kill -USR2 "$launcher"
+    wait_exit "$launcher" 60
+    [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$out")"
+    cmp "$WORK/sim/timeseries.csv" "$WORK/run/timeseries.csv" || fail "the second writer's sample was used"
+    jq -e '.processes.controller.rejected_by_reason.foreign_writer >= 1' "$m" >/dev/null ||
+      fail "the controller's foreign_writer count: $(jq -c '.processes.controller' "$m")"
+    pass "paused at step $step; the second writer $guid was never used: the run completed identical to hil-sim"
     ;;
   late_external)
     short_scenario "$WORK/short.toml" 2

@@ -195,6 +195,14 @@ bool Participant::wait_writers_delivered(std::chrono::milliseconds timeout) {
   return all;
 }
 
+std::uint64_t Participant::incompatible_qos_count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::uint64_t count = closed_incompatible_qos_;
+  for (const auto& core : writers_) count += core->incompatible_qos_count();
+  for (const auto& core : readers_) count += core->incompatible_qos_count();
+  return count;
+}
+
 std::string Participant::guid_prefix() const {
   return participant_ != nullptr ? guid_prefix_string(participant_->guid()) : "";
 }
@@ -213,6 +221,7 @@ void Participant::delete_readers_locked() noexcept {
       reader->set_listener(nullptr);
       subscriber_->delete_datareader(reader);
     }
+    closed_incompatible_qos_ += core->incompatible_qos_count();
     keep_until_exit(core);
   }
   readers_.clear();

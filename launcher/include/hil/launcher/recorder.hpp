@@ -46,6 +46,7 @@ struct PeerStatus {
   std::uint64_t rejected = 0;
   std::map<std::string, std::uint64_t> rejected_by_reason;  // ParticipantStatus.rejected_by_reason
   std::uint32_t foreign_writers = 0;
+  std::uint64_t incompatible_qos = 0;
   std::int32_t pid = 0;
   std::string host;
   std::string message;

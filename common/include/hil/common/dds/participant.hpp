@@ -75,6 +75,10 @@ class Participant {
   // state it is about to destroy before the participant (its status publisher, say).
   void close_readers() noexcept;
 
+  // Times a remote endpoint's QoS did not match one of this participant's endpoints (each such
+  // pair is never matched: a foreign participant's, or a misconfigured one's). Any thread.
+  std::uint64_t incompatible_qos_count() const;
+
   int domain_id() const { return domain_id_; }
   const std::string& name() const { return name_; }
   const TransportOptions& transport() const { return transport_; }
@@ -124,7 +128,8 @@ class Participant {
   const TransportOptions transport_;
   const int domain_id_;
   const std::string name_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
+  std::uint64_t closed_incompatible_qos_ = 0;  // of the readers already closed
   std::unique_ptr<ParticipantIdLease> id_lease_;  // outlives participant_ (destroy())
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
