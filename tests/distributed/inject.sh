@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Bad samples from a stray writer (hil-inject) into a running lockstep run paced at rtf 0.5: a
-# non-finite PlantState, one of another run, one of another step. The controller's log names the
-# topic and the writer for each; the run still completes and its time series still equals hil-sim's
-# (the rejected samples were not used).
+# non-finite PlantState, one of another run, one of another step. The writer is not the run's plant,
+# so all three are refused as foreign_writer: the controller's and the recorder's logs name the topic
+# and the writer once, the counts say 3; the run still completes and its time series still equals
+# hil-sim's (the rejected samples were not used).
 source "$(dirname "$0")/lib.sh"
 short_scenario "$WORK/short.toml" 2
 run_sim "$WORK/short.toml" "$WORK/sim"
@@ -20,14 +21,18 @@ guid=$(sed -n 's/^writer //p' "$WORK/inject.out")
 [ -n "$guid" ] || fail "hil-inject printed no writer GUID"
 wait_exit "$launcher" 60
 [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 30 "$WORK/launcher.out")"
-rejected=$(grep -c "rejected hil/plant/state sample from writer $guid" "$WORK/run/controller.log")
-grep "sample from writer $guid" "$WORK/run/controller.log" | sed 's/^/    controller: /' >&2
-grep "sample from writer $guid" "$WORK/run/recorder.log" | sed 's/^/    recorder: /' >&2
-[ "$rejected" -eq 3 ] || fail "the controller's log names writer $guid on hil/plant/state $rejected times, expected 3"
-[ "$(grep -c "sample from writer $guid" "$WORK/run/recorder.log")" -eq 3 ] || fail "the recorder did not reject all 3"
-jq -e '.processes.controller.rejected_samples >= 3 and .processes.recorder.rejected_samples >= 3' "$WORK/run/metrics.json" >/dev/null ||
-  fail "rejected_samples: $(jq -c '.processes | map_values(.rejected_samples)' "$WORK/run/metrics.json")"
+# hil-inject is not the run's plant: each of its samples is refused for its writer before any other
+# check (docs/topics.md, "Who may write what"), logged in full once per reader and counted.
+for who in controller recorder; do
+  grep "sample from writer $guid" "$WORK/run/$who.log" | sed "s/^/    $who: /" >&2
+  grep -q "rejected hil/plant/state sample from writer $guid: not a writer of this run's plant" "$WORK/run/$who.log" ||
+    fail "the $who's log does not name writer $guid as foreign"
+  [ "$(grep -c "sample from writer $guid" "$WORK/run/$who.log")" -eq 1 ] ||
+    fail "the $who logged writer $guid more than once (the rest belongs in the once-a-second summary)"
+done
+jq -e '.processes.controller.rejected_by_reason.foreign_writer >= 3 and .processes.recorder.rejected_by_reason.foreign_writer >= 3 and .processes.controller.foreign_writers >= 1' "$WORK/run/metrics.json" >/dev/null ||
+  fail "rejected: $(jq -c '.processes | map_values({rejected_samples, rejected_by_reason, foreign_writers})' "$WORK/run/metrics.json")"
 cmp "$WORK/sim/timeseries.csv" "$WORK/run/timeseries.csv" || fail "the time series differs from hil-sim's: a rejected sample was used"
 check_no_orphans "$WORK/run/metrics.json"
 check_no_shm_leftovers
-pass "3 bad samples rejected by controller and recorder, run == hil-sim"
+pass "3 samples of a foreign writer rejected by controller and recorder, run == hil-sim"
