@@ -182,17 +182,16 @@ class ClockNode : public hil::clock::ClockTransport {
     ack_reader_ = p.make_reader<hil::StepAck, hil::StepAckPubSubType>(
         topics::kAck, hdds::per_step_qos(64),
         [this](const hil::StepAck& a, const hdds::SampleInfo& info) { on_ack(a, info); });
-    status_ = std::make_unique<StatusPublisher>(p, names::kClock, std::chrono::milliseconds(100),
-                                                [this](hil::ParticipantStatus& status) {
-                                                  status.run_id(run_id_);
-                                                  status.last_step(core_->last_step());
-                                                  fill_rejections(status, core_->rejections());
-                                                  status.incompatible_qos(
-                                                      participant_->incompatible_qos_count());
-                                                  if (options_.realtime.realtime())
-                                                    fill_timing(status);
-                                                },
-                                                [this] { log_rejections(); });
+    status_ = std::make_unique<StatusPublisher>(
+        p, names::kClock, std::chrono::milliseconds(100),
+        [this](hil::ParticipantStatus& status) {
+          status.run_id(run_id_);
+          status.last_step(core_->last_step());
+          fill_rejections(status, core_->rejections());
+          status.incompatible_qos(participant_->incompatible_qos_count());
+          if (options_.realtime.realtime()) fill_timing(status);
+        },
+        [this] { log_rejections(); });
     status_->start();
   }
 

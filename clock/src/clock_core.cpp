@@ -124,8 +124,7 @@ void ClockCore::on_status(const PeerStatus& s) {
       duplicate_ = "two participants named " + s.name + " in this run: pid " +
                    std::to_string(peer.pid) + " on " + peer.host + " (participant " +
                    common::to_string(peer.prefix) + ") and pid " + std::to_string(s.pid) + " on " +
-                   s.host + " (participant " + common::to_string(s.prefix) +
-                   ") (stop one of them)";
+                   s.host + " (participant " + common::to_string(s.prefix) + ") (stop one of them)";
     }
     return;  // the first one of this run stays the one watched
   }
@@ -143,9 +142,10 @@ void ClockCore::on_status(const PeerStatus& s) {
 void ClockCore::reject_ack(const StepAckSample& ack, common::RejectReason reason,
                            const std::function<std::string()>& why) {
   if (!rejections_.count(common::topics::kAck, ack.guid, reason)) return;
-  log_->warn("rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
-             "once-a-second summary)",
-             common::topics::kAck, writer_of(ack), why(), common::to_string(reason));
+  log_->warn(
+      "rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
+      "once-a-second summary)",
+      common::topics::kAck, writer_of(ack), why(), common::to_string(reason));
 }
 
 void ClockCore::on_ack(const StepAckSample& a, std::int64_t arrived_ns) {

@@ -666,7 +666,8 @@ bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) 
     const auto holder = roles_.pinned(role);
     return "not a writer of this run's " + std::string(role) +
            (holder ? " (participant " + to_string(holder->prefix) + ")" : std::string()) +
-           ": participant " + to_string(prefix) + " is foreign to the run, its samples are not used";
+           ": participant " + to_string(prefix) +
+           " is foreign to the run, its samples are not used";
   });
   return false;
 }
@@ -971,9 +972,10 @@ void NodeRuntime::reject(const char* topic, const dds::SampleInfo& info, RejectR
                          const std::function<std::string()>& why) noexcept {
   if (!rejections_.count(topic, writer_of(info), reason)) return;
   try {
-    log_->warn("rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
-               "once-a-second summary)",
-               topic, dds::writer_guid(info), why(), to_string(reason));
+    log_->warn(
+        "rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
+        "once-a-second summary)",
+        topic, dds::writer_guid(info), why(), to_string(reason));
   } catch (...) {
     // Logging failed (out of memory): the rejection is counted all the same.
   }

@@ -38,10 +38,9 @@ void RoleBook::observe(const std::string& role, const GuidPrefix& prefix, std::i
                               [&](const RoleClaim& c) { return c.prefix == prefix; });
     if (claim == claims.end()) {
       if (claims.size() >= kMaxClaims) {
-        claims.erase(std::min_element(claims.begin(), claims.end(),
-                                      [](const RoleClaim& a, const RoleClaim& b) {
-                                        return a.seen_ns < b.seen_ns;
-                                      }));
+        claims.erase(std::min_element(
+            claims.begin(), claims.end(),
+            [](const RoleClaim& a, const RoleClaim& b) { return a.seen_ns < b.seen_ns; }));
       }
       claims.push_back(RoleClaim{prefix, pid, host, run_id, now_ns, ended});
       return;

@@ -303,9 +303,10 @@ void print_summary(const nlohmann::json& m) {
   }
   // Why samples were not used, where any were (a foreign participant on the domain, most often).
   for (const auto& [name, p] : m["processes"].items()) {
-    const std::uint64_t incompatible = p.contains("incompatible_qos") && p["incompatible_qos"].is_number()
-                                           ? p["incompatible_qos"].get<std::uint64_t>()
-                                           : 0;
+    const std::uint64_t incompatible =
+        p.contains("incompatible_qos") && p["incompatible_qos"].is_number()
+            ? p["incompatible_qos"].get<std::uint64_t>()
+            : 0;
     if (incompatible > 0) {
       std::printf("%-12s %llu remote endpoint(s) with incompatible QoS (not matched)\n",
                   name.c_str(), static_cast<unsigned long long>(incompatible));
@@ -316,8 +317,8 @@ void print_summary(const nlohmann::json& m) {
     }
     std::string reasons;
     for (const auto& [reason, count] : p["rejected_by_reason"].items()) {
-      reasons += (reasons.empty() ? "" : ", ") + reason + " " +
-                 std::to_string(count.get<std::uint64_t>());
+      reasons +=
+          (reasons.empty() ? "" : ", ") + reason + " " + std::to_string(count.get<std::uint64_t>());
     }
     const std::uint64_t foreign =
         p["foreign_writers"].is_null() ? 0 : p["foreign_writers"].get<std::uint64_t>();

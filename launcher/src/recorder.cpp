@@ -386,8 +386,8 @@ int Recorder::run(std::string& error) {
   // READY only once the writers of all three topics are matched: a reliable volatile writer does
   // not deliver to a reader it has not matched yet. The wait lasts as long as the clock's (its
   // TICK_STOP ends it), bounded by the runtime's match timeout.
-  for (const char* role : {common::names::kPlant, common::names::kActuator,
-                           common::names::kController}) {
+  for (const char* role :
+       {common::names::kPlant, common::names::kActuator, common::names::kController}) {
     runtime_.require_role(role);
   }
   runtime_.set_peer_check([this]() -> std::string {

@@ -40,7 +40,8 @@ TEST(RoleBook, OneLiveClaimantIsTheHolder) {
   EXPECT_EQ(book.holder("plant", 7, 20 * kMs)->pid, 100);
   book.observe("plant", prefix(1), 100, "host-a", 7, false, 30 * kMs);
   EXPECT_EQ(book.holder("plant", 7, 40 * kMs)->prefix, prefix(1));
-  EXPECT_FALSE(book.holder("plant", 8, 40 * kMs)) << "a participant of run 7 holds nothing in run 8";
+  EXPECT_FALSE(book.holder("plant", 8, 40 * kMs))
+      << "a participant of run 7 holds nothing in run 8";
   EXPECT_EQ(book.conflict("plant", 7, 40 * kMs), "");
 }
 

@@ -133,7 +133,7 @@ class RunWatch {
     own_.fill(0);
     for (std::size_t i = 0; i < own_.size(); ++i) own_[i] = own.value[i];
     config_ = p.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
-                                                                     hdds::durable_qos());
+                                                                      hdds::durable_qos());
     control_ = p.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
         topics::kControl, hdds::per_step_qos(32),
         [this](const hil::ClockTick& tick, const hdds::SampleInfo& info) {
@@ -166,7 +166,9 @@ class RunWatch {
     }
     return false;
   }
-  bool over() const { return stopped_.load() || (run_id_.load() != 0 && config_.matched_count() == 0); }
+  bool over() const {
+    return stopped_.load() || (run_id_.load() != 0 && config_.matched_count() == 0);
+  }
   std::uint64_t run_id() const { return run_id_.load(); }
   std::int64_t dt_ns() const { return dt_ns_; }
   std::uint64_t last_state_step() const { return last_state_step_.load(); }
@@ -200,8 +202,8 @@ void stamp(S& sample, std::uint64_t run, std::uint64_t step, std::int64_t dt_ns)
   sample.stamp().t_ns(static_cast<std::int64_t>(step) * dt_ns);
 }
 
-hil::ParticipantStatus status_as(const std::string& who, std::uint64_t run, hil::LifecycleState state,
-                                 std::uint64_t heartbeat) {
+hil::ParticipantStatus status_as(const std::string& who, std::uint64_t run,
+                                 hil::LifecycleState state, std::uint64_t heartbeat) {
   hil::ParticipantStatus s;
   s.participant(who);
   s.host("intruder-host");
@@ -217,17 +219,18 @@ hil::ParticipantStatus status_as(const std::string& who, std::uint64_t run, hil:
 int forge(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time_point deadline) {
   auto qos = hdds::per_step_qos(64);
   auto state = p.make_writer<hil::PlantState, hil::PlantStatePubSubType>(topics::kPlantState, qos);
-  auto command =
-      p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(topics::kActuatorCommand, qos);
-  auto output =
-      p.make_writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(topics::kActuatorOutput, qos);
-  auto diagnostics = p.make_writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
-      topics::kDiagnostics, qos);
+  auto command = p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
+      topics::kActuatorCommand, qos);
+  auto output = p.make_writer<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
+      topics::kActuatorOutput, qos);
+  auto diagnostics =
+      p.make_writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
+          topics::kDiagnostics, qos);
   auto tick = p.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(topics::kTick, qos);
   auto control = p.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(topics::kControl, qos);
   auto ack = p.make_writer<hil::StepAck, hil::StepAckPubSubType>(topics::kAck, qos);
   auto config = p.make_writer<hil::RunConfig, hil::RunConfigPubSubType>(topics::kRunConfig,
-                                                                      hdds::durable_qos());
+                                                                        hdds::durable_qos());
   if (!run.wait_for_run(deadline)) {
     std::fprintf(stderr, "hil-intruder: no run configuration on domain %d\n", p.domain_id());
     return 1;
@@ -235,8 +238,8 @@ int forge(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time_p
   // The consumers of every forged topic matched before the first round (bounded).
   while (std::chrono::steady_clock::now() < deadline && !Shutdown::requested() &&
          (state.matched_count() == 0 || command.matched_count() == 0 ||
-          output.matched_count() == 0 || tick.matched_count() == 0 || control.matched_count() == 0 ||
-          ack.matched_count() == 0)) {
+          output.matched_count() == 0 || tick.matched_count() == 0 ||
+          control.matched_count() == 0 || ack.matched_count() == 0)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   const std::uint64_t id = run.run_id();
@@ -269,7 +272,8 @@ int forge(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time_p
       stamp(d, id, k, dt);
       d.u_rad(0.4);
       diagnostics.write(d);
-      for (const char* who : {names::kPlant, names::kRecorder, names::kController, names::kActuator}) {
+      for (const char* who :
+           {names::kPlant, names::kRecorder, names::kController, names::kActuator}) {
         hil::StepAck a;
         stamp(a, id, k, dt);
         a.participant(who);
@@ -291,10 +295,10 @@ int forge(hdds::Participant& p, RunWatch& run, std::chrono::steady_clock::time_p
   one_round();
   say("injecting");
   const auto wait = std::chrono::milliseconds(10000);
-  const bool delivered = state.wait_for_acknowledgments(wait) &&
-                         command.wait_for_acknowledgments(wait) &&
-                         output.wait_for_acknowledgments(wait) &&
-                         control.wait_for_acknowledgments(wait) && ack.wait_for_acknowledgments(wait);
+  const bool delivered =
+      state.wait_for_acknowledgments(wait) && command.wait_for_acknowledgments(wait) &&
+      output.wait_for_acknowledgments(wait) && control.wait_for_acknowledgments(wait) &&
+      ack.wait_for_acknowledgments(wait);
   say(delivered ? "delivered" : "not delivered");
   while (!run.over() && !Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
     one_round();
@@ -317,7 +321,7 @@ int claim(hdds::Participant& p, RunWatch& run, const std::string& role,
   status.write(status_as(role, run.run_id(), hil::STATE_READY, ++heartbeat));
   say("injecting");
   say(status.wait_for_acknowledgments(std::chrono::milliseconds(10000)) ? "delivered"
-                                                                         : "not delivered");
+                                                                        : "not delivered");
   while (!run.over() && !Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     status.write(status_as(role, run.run_id(), hil::STATE_READY, ++heartbeat));
@@ -543,13 +547,13 @@ int churn(const Options& options, hdds::Participant& p, RunWatch& run,
     {
       hdds::Participant guest(p.transport(), options.common.domain_id, "intruder-guest");
       auto a = guest.make_writer<hil::PlantState, hil::PlantStatePubSubType>(topics::kPlantState,
-                                                                            hdds::per_step_qos());
+                                                                             hdds::per_step_qos());
       auto b = guest.make_writer<hil::ClockTick, hil::ClockTickPubSubType>(topics::kControl,
-                                                                          hdds::per_step_qos());
+                                                                           hdds::per_step_qos());
       auto c = guest.make_reader<hil::ActuatorOutput, hil::ActuatorOutputPubSubType>(
           topics::kActuatorOutput, hdds::per_step_qos());
       auto d = guest.make_writer<hil::StepAck, hil::StepAckPubSubType>(topics::kAck,
-                                                                      hdds::per_step_qos());
+                                                                       hdds::per_step_qos());
       std::this_thread::sleep_for(std::chrono::milliseconds(30));
     }
     ++rounds;
@@ -571,11 +575,14 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"forge", "qos", "garbage", "churn", "claim"}));
   app.add_option("--role", options.role, "claim: the role to claim")->capture_default_str();
-  app.add_option("--timeout-s", options.timeout_s, "give up after this long")->capture_default_str();
-  if (const int status = hil::common::parse_command_line(app, argc, argv); status >= 0) return status;
+  app.add_option("--timeout-s", options.timeout_s, "give up after this long")
+      ->capture_default_str();
+  if (const int status = hil::common::parse_command_line(app, argc, argv); status >= 0)
+    return status;
   Shutdown::install();
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::milliseconds(static_cast<std::int64_t>(options.timeout_s * 1000));
+  const auto deadline =
+      std::chrono::steady_clock::now() +
+      std::chrono::milliseconds(static_cast<std::int64_t>(options.timeout_s * 1000));
   hdds::Participant participant(hdds::transport_from(options.common, options.extras),
                                 options.common.domain_id, kName);
   RunWatch run(participant);

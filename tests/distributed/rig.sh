@@ -13,7 +13,7 @@
 #   stale_hard     the same hiccup, --stale controller=hard, no silence limit: the first stale step
 #                  aborts the run naming the controller and the policy, after the hiccup began.
 #   two_plants     two hand-started plants: refused (before tick 0, or as soon as the second one
-#                  shows), naming both pids.
+#                  shows), naming both pids (and the first one's GUID prefix).
 #   second_writer  a valid PlantState of the run from a second writer (hil-inject --now) into a
 #                  paused lockstep run: it is not the run's plant, so the controller refuses the
 #                  sample (foreign_writer) and the run completes identical to hil-sim.
@@ -132,8 +132,8 @@ case $case_name in
     first=$LAST_PID
     plant_by_hand plant2
     second=$LAST_PID
-    expect_failure_naming "two participants named plant in this run: pid [0-9]+ on [^ ]+ and pid [0-9]+ on"
-    said=$(grep -Eo "two participants named plant in this run: pid [0-9]+ on [^ ]+ and pid [0-9]+" "$out" | head -1)
+    expect_failure_naming "two participants named plant in this run: pid [0-9]+ on [^ ]+ \(participant [0-9a-f.]+\) and pid [0-9]+ on"
+    said=$(grep -Eo "two participants named plant in this run: pid [0-9]+ on [^ ]+ \(participant [0-9a-f.]+\) and pid [0-9]+" "$out" | head -1)
     for pid in "$first" "$second"; do
       grep -q "pid $pid " <<<"$said " || fail "'$said' does not name pid $pid"
     done

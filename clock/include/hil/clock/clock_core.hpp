@@ -60,8 +60,8 @@ struct StepAckSample {
   // The writer's GUID, for the log: called only when the ack is rejected (formatting a GUID on
   // every ack would be work on the step's path for nothing), during on_ack.
   std::function<std::string()> writer;
-  common::GuidPrefix prefix{};           // the writer's participant (PeerStatus::prefix)
-  common::RejectionLog::Writer guid{};   // the writer, as the rejection log keys it
+  common::GuidPrefix prefix{};          // the writer's participant (PeerStatus::prefix)
+  common::RejectionLog::Writer guid{};  // the writer, as the rejection log keys it
 };
 
 // The clock's side of the DDS domain.

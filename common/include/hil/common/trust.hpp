@@ -3,7 +3,8 @@
 // domain id, a rogue writer). Two pieces, both used from DDS listener threads and so unable to fail
 // (noexcept, bounded memory whatever arrives):
 //
-// - RoleBook: which DDS participant holds each role of the run ("plant", "clock", ...), learned from
+// - RoleBook: which DDS participant holds each role of the run ("plant", "clock", ...), learned
+// from
 //   the ParticipantStatus it publishes (a participant's endpoints share its 12-byte GUID prefix).
 //   A data sample is used only if its writer's prefix is the holder's: a writer of any other
 //   participant is foreign and never used. Two live participants claiming one role (two plants,
@@ -35,9 +36,9 @@ struct RoleClaim {
   GuidPrefix prefix{};
   std::int32_t pid = 0;
   std::string host;
-  std::uint64_t run_id = 0;   // of its latest status (0: it has taken no run configuration yet)
-  std::int64_t seen_ns = 0;   // arrival of its latest status
-  bool ended = false;         // its latest status said FINISHED or ERROR: it claims nothing more
+  std::uint64_t run_id = 0;      // of its latest status (0: it has taken no run configuration yet)
+  std::int64_t seen_ns = 0;      // arrival of its latest status
+  bool ended = false;            // its latest status said FINISHED or ERROR: it claims nothing more
   std::string describe() const;  // "pid 123 on host-a, participant 01.0f..."
 };
 

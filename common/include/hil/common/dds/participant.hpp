@@ -52,9 +52,8 @@ class Participant {
   // name, e.g. "hil::PlantState"). Throws if the topic exists with another type.
   template <class T, class PubSubType>
   Writer<T, PubSubType> make_writer(const std::string& topic, const QosPreset& qos) {
-    return Writer<T, PubSubType>(
-        create_writer(topic, eprosima::fastdds::dds::TypeSupport(new detail::GuardedType<PubSubType>()),
-                      qos));
+    return Writer<T, PubSubType>(create_writer(
+        topic, eprosima::fastdds::dds::TypeSupport(new detail::GuardedType<PubSubType>()), qos));
   }
 
   // A reader on `topic`. With `on_data`, every sample is handed to it in the listener thread (and
@@ -63,11 +62,9 @@ class Participant {
   Reader<T, PubSubType> make_reader(const std::string& topic, const QosPreset& qos,
                                     typename Reader<T, PubSubType>::OnData on_data = {},
                                     WakeMode wake = WakeMode::kListener) {
-    return Reader<T, PubSubType>(
-        create_reader(topic,
-                      eprosima::fastdds::dds::TypeSupport(new detail::GuardedType<PubSubType>()),
-                      qos, wake,
-                      Reader<T, PubSubType>::hook_for(std::move(on_data), topic)));
+    return Reader<T, PubSubType>(create_reader(
+        topic, eprosima::fastdds::dds::TypeSupport(new detail::GuardedType<PubSubType>()), qos,
+        wake, Reader<T, PubSubType>::hook_for(std::move(on_data), topic)));
   }
 
   // Deletes every reader now (their listeners first), keeping the writers: once it returns, no
@@ -129,7 +126,7 @@ class Participant {
   const int domain_id_;
   const std::string name_;
   mutable std::mutex mutex_;
-  std::uint64_t closed_incompatible_qos_ = 0;  // of the readers already closed
+  std::uint64_t closed_incompatible_qos_ = 0;     // of the readers already closed
   std::unique_ptr<ParticipantIdLease> id_lease_;  // outlives participant_ (destroy())
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
