@@ -302,6 +302,11 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
     std::string type;
     std::set<std::string> writers, readers;
   };
+  // One discovered endpoint: its topic, type, whether it writes, its participant's GUID prefix.
+  struct Endpoint {
+    std::string topic, type, prefix;
+    bool writer = false;
+  };
   void on_publisher_discovery(fdds::DomainParticipant*,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
     update(info.info.topicName().to_string(), info.info.typeName().to_string(),
@@ -318,6 +323,10 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return topics_;
   }
+  std::map<std::string, Endpoint> endpoints() const {  // by GUID
+    std::lock_guard<std::mutex> lock(mutex_);
+    return endpoints_;
+  }
 
  private:
   static std::string guid(const eprosima::fastrtps::rtps::GUID_t& g) {
@@ -333,13 +342,47 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
     auto& set = writer ? c.writers : c.readers;
     if (discovered) {
       set.insert(id);
+      // "01.0f....|0.0.1.3": the participant's prefix is the part before '|'.
+      if (endpoints_.size() < 4096)
+        endpoints_[id] = {topic, type, id.substr(0, id.find('|')), writer};
     } else {
       set.erase(id);
+      endpoints_.erase(id);
     }
   }
   mutable std::mutex mutex_;
   std::map<std::string, Counts> topics_;
+  std::map<std::string, Endpoint> endpoints_;
 };
+
+// Endpoints on contract topics that do not belong to the run's processes as the contract has them
+// (docs/topics.md, "Who may write what"): another type under a contract topic name, a participant
+// that publishes no ParticipantStatus, a writer whose participant is not the topic's role. They are
+// never used by the run; listing them says who else is on the domain.
+std::vector<std::string> foreign_endpoints(
+    const std::map<std::string, DiscoveryListener::Endpoint>& endpoints,
+    const std::map<std::string, std::string>& name_of_prefix) {
+  std::vector<std::string> lines;
+  for (const auto& [id, e] : endpoints) {
+    const auto known = known_topics().find(e.topic);
+    if (known == known_topics().end()) continue;  // not a contract topic
+    const auto named = name_of_prefix.find(e.prefix);
+    const std::string who = named == name_of_prefix.end() ? "" : named->second;
+    std::string why;
+    if (e.type != known->second.type) {
+      why = "type " + e.type + ", not " + known->second.type;
+    } else if (who.empty()) {
+      why = "its participant publishes no " + std::string(topics::kStatus);
+    } else if (const char* role = topics::writer_role(e.topic.c_str());
+               e.writer && role != nullptr && who != role) {
+      why = "written by '" + who + "', not the " + role;
+    }
+    if (why.empty()) continue;
+    lines.push_back(fmt::format("  {:<28} {:<6} {}  FOREIGN: {}", e.topic,
+                                e.writer ? "writer" : "reader", id, why));
+  }
+  return lines;
+}
 
 // The loop at a glance: the latest sample of each per-step topic, the rate, every participant's
 // state. Reads only the latest (best effort, no queue to drain), so it keeps up at any speed.
@@ -505,13 +548,20 @@ int run_list(const NodeOptions& options, double wait_s, const std::vector<std::s
   participant->native()->set_listener(&discovery, fdds::StatusMask::none());
   std::mutex mutex;
   std::map<std::string, hil::ParticipantStatus> status;
+  std::map<std::string, std::string> name_of_prefix;  // who says it is who, by GUID prefix
   auto status_reader =
       participant->make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
           topics::kStatus, hdds::status_qos(64),
-          [&](const hil::ParticipantStatus& s, const hdds::SampleInfo&) {
+          [&](const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
             std::lock_guard<std::mutex> lock(mutex);
             status[s.participant().to_string() + "@" + s.host().to_string() + ":" +
                    std::to_string(s.pid())] = s;
+            const auto bytes = hdds::writer_guid_bytes(info);
+            hil::common::GuidPrefix prefix{};
+            std::copy(bytes.begin(), bytes.begin() + 12, prefix.begin());
+            if (name_of_prefix.size() < 1024) {
+              name_of_prefix[hil::common::to_string(prefix)] = s.participant().to_string();
+            }
           });
   // What is still missing of the expectations ("" once every one is met).
   const auto unmet = [&]() {
@@ -552,12 +602,17 @@ int run_list(const NodeOptions& options, double wait_s, const std::vector<std::s
   }
   const std::string missing = expecting ? unmet() : std::string();
   const auto found = discovery.topics();
+  const auto endpoints = discovery.endpoints();
   participant->native()->set_listener(nullptr);
   std::map<std::string, hil::ParticipantStatus> seen;
+  std::map<std::string, std::string> names;
   {
     std::lock_guard<std::mutex> lock(mutex);
     seen = status;
+    names = name_of_prefix;
   }
+  // The observer's own endpoints are not foreign: it publishes no status of its own.
+  names[participant->guid_prefix()] = "monitor (this process)";
   std::printf("participants (domain %d, from %s):\n", options.common.domain_id, topics::kStatus);
   std::printf("  %-12s %-20s %8s %-9s %-13s %10s %9s\n", "name", "host", "pid", "state", "mode",
               "last step", "overruns");
@@ -572,6 +627,11 @@ int run_list(const NodeOptions& options, double wait_s, const std::vector<std::s
   for (const auto& [topic, c] : found) {
     std::printf("  %-28s %-28s %7zu %7zu\n", topic.c_str(), c.type.c_str(), c.writers.size(),
                 c.readers.size());
+  }
+  const auto foreign = foreign_endpoints(endpoints, names);
+  if (!foreign.empty()) {
+    std::printf("foreign endpoints on contract topics (never used by a run: docs/topics.md):\n");
+    for (const auto& line : foreign) std::printf("%s\n", line.c_str());
   }
   std::fflush(stdout);
   status_reader = {};

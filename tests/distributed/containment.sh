@@ -52,6 +52,20 @@ if [ -n "$expect" ]; then
     wait_until 30 seen || fail "$who did not log '$expect' while paused: $(tail -n 5 "${logs[0]}")"
   done
 fi
+if [ "$mode" = forge ]; then
+  # hil-monitor list marks the intruder's endpoints as foreign (it publishes no status).
+  "$HIL_BIN/hil-monitor" --domain "$domain" list --wait-s 30 \
+    --expect clock,plant,actuator,controller,recorder --expect-topic hil/plant/state:2:1 \
+    >"$WORK/list.out" 2>&1 || fail "hil-monitor list: $(tail -n 5 "$WORK/list.out")"
+  grep -Eq "hil/plant/state +writer .*FOREIGN: its participant publishes no" "$WORK/list.out" ||
+    fail "hil-monitor list did not mark the intruder's writer: $(cat "$WORK/list.out")"
+  foreign_lines=$(grep -c FOREIGN "$WORK/list.out")
+  # Only the intruder's: every endpoint of the run's own participants belongs to its role.
+  intruder_prefix=$(grep -Eo "hil/plant/state +writer [0-9a-f.]+" "$WORK/list.out" | grep -Eo "[0-9a-f.]+$" | head -1)
+  [ "$(grep FOREIGN "$WORK/list.out" | grep -vc "$intruder_prefix")" -eq 0 ] ||
+    fail "hil-monitor list marked a run participant's endpoint as foreign: $(grep FOREIGN "$WORK/list.out" | grep -v "$intruder_prefix")"
+  log "hil-monitor list marked $foreign_lines endpoints of the intruder as foreign"
+fi
 kill -USR2 "$launcher"
 wait_exit "$launcher" 90
 run_status=$EXIT_STATUS
