@@ -52,7 +52,7 @@ add_library(hil_cyclone STATIC
 target_include_directories(hil_cyclone PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hil_cyclone
   PUBLIC hil::cyclone_idl hil::plant_core hil::scenario spdlog::spdlog Threads::Threads
-  PRIVATE hil::step ${CMAKE_DL_LIBS} hil::warnings)
+  PRIVATE hil::step hil::process ${CMAKE_DL_LIBS} hil::warnings)
 add_library(hil::cyclone ALIAS hil_cyclone)
 
 add_executable(hil-plant-cyclone src/hil_plant_cyclone.cpp)

@@ -69,6 +69,9 @@ endforeach()
 foreach(role plant clock)
   hil_distributed_test(containment.claim_${role} 150 containment.sh claim ${role})
 endforeach()
+if(TARGET hil-plant-cyclone)  # the plant on Cyclone DDS pins its writers too
+  hil_distributed_test(containment.forge.cyclone 150 containment.sh forge cyclone)
+endif()
 # Real-time mode: overruns (soft: identical to hil-sim; hard: the run aborts) and free-running rigs.
 hil_distributed_test(realtime.stall_soft 120 realtime.sh stall soft)
 hil_distributed_test(realtime.stall_hard 120 realtime.sh stall hard)

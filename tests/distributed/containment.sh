@@ -14,23 +14,36 @@
 # on each log), so the counts are there whatever the timing.
 #   containment.sh claim ROLE   statuses claiming ROLE (plant or clock) in this run: the run aborts
 #                               (exit 1) naming both participants.
+#   containment.sh forge cyclone   forge, with the plant on Cyclone DDS (hil-plant-cyclone, started
+#                                  here: hil-run --external plant)
 source "$(dirname "$0")/lib.sh"
 mode=$1
 role=${2:-}
+variant=""
+[ "$mode" = forge ] && variant=${2:-}
 lease_domain $$
 domain=$DOMAIN
 short_scenario "$WORK/short.toml" 6
 run_sim "$WORK/short.toml" "$WORK/sim"
 # Paced at 2x real time: 3 s, long enough to pause it mid-way.
+external=()
+[ "$variant" = cyclone ] && external=(--external plant --wait-timeout-s 30)
 start launcher "$HIL_BIN/hil-run" "$WORK/short.toml" --out "$WORK/run" --domain "$domain" --rtf 2 \
-  --no-figures --quiet
+  --no-figures --quiet "${external[@]}"
 launcher=$LAST_PID
+if [ "$variant" = cyclone ]; then
+  wait_until 30 grep -q -- "the plant is external" "$WORK/launcher.out" ||
+    fail "hil-run did not announce the external plant: $(tail -n 20 "$WORK/launcher.out")"
+  start plant "$HIL_BIN/hil-plant-cyclone" --domain "$domain" --scenario "$WORK/run/scenario.toml" \
+    --log-file "$WORK/run/plant.log"
+fi
 wait_until 60 rows_at_least "$WORK/run/timeseries.csv" 500 || fail "no progress: $(tail -n 20 "$WORK/launcher.out")"
 kill -USR1 "$launcher"
 paused_logged() { grep -q "paused at step" "$WORK/run/clock.log"; }
 wait_until 10 paused_logged || fail "the clock did not pause: $(tail -n 5 "$WORK/run/clock.log")"
 
 args=(--domain "$domain" --mode "$mode" --timeout-s 60)
+role=${role/cyclone/}
 [ "$mode" = claim ] && args+=(--role "$role")
 start intruder "$HIL_TEST_BIN/hil-intruder" "${args[@]}"
 intruder=$LAST_PID

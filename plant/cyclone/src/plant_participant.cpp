@@ -17,8 +17,10 @@
 
 #include <dds/version.h>
 
+#include "hil/common/names.hpp"
 #include "hil/common/scenario.hpp"
 #include "hil/common/step.hpp"
+#include "hil/common/trust.hpp"
 #include "hil/cyclone/support.hpp"
 #include "hil_c/ActuatorOutput.h"
 #include "hil_c/ClockTick.h"
@@ -143,6 +145,8 @@ class Plant {
   void start() {
     log_->info("{}: domain {}, Cyclone DDS {} UDPv4 on {} only, no multicast, peers {}", kName,
                options_.domain_id, DDS_VERSION, options_.network.interface_address, peers_text());
+    roles_.watch(kClock);
+    roles_.watch(common::names::kActuator);
     domain_ = std::make_unique<Domain>(options_.domain_id, options_.network, kName);
     log_->debug("Cyclone configuration: {}", domain_->config());
     ack_writer_ = domain_->writer(hil_StepAck_desc, kAck, per_step_qos(32));
@@ -178,10 +182,18 @@ class Plant {
     std::int64_t wait_ns = std::min<std::int64_t>(next_heartbeat_ns_ - now, 10000000);
     if (wait_ns < 0) wait_ns = 0;
     dds_waitset_wait(waitset_, nullptr, 0, wait_ns);
-    take_each<hil_ParticipantStatus>(
-        status_reader_, [this](const hil_ParticipantStatus& s, const dds_sample_info_t&) {
-          if (std::strcmp(s.participant, kClock) == 0) clock_seen_ns_ = monotonic_ns();
-        });
+    take_each<hil_ParticipantStatus>(status_reader_, [this](const hil_ParticipantStatus& s,
+                                                            const dds_sample_info_t& info) {
+      const auto writer = writer_of(status_reader_, info.publication_handle);
+      if (!writer) return;
+      const common::GuidPrefix prefix = prefix_of(*writer);
+      roles_.observe(s.participant, prefix, s.pid, s.host, s.run_id,
+                     s.state == hil_STATE_FINISHED || s.state == hil_STATE_ERROR, monotonic_ns());
+      if (std::strcmp(s.participant, kClock) != 0) return;
+      // Once the run's clock is pinned, only its heartbeat counts (docs/topics.md).
+      if (roles_.pinned(kClock) && !roles_.is_holder(kClock, prefix)) return;
+      clock_seen_ns_ = monotonic_ns();
+    });
     take_each<hil_ClockTick>(
         control_reader_,
         [this](const hil_ClockTick& tick, const dds_sample_info_t& info) { on_tick(tick, info); });
@@ -192,7 +204,56 @@ class Plant {
           });
     }
     check_clock_alive();
+    check_clock_conflict();
     if (monotonic_ns() >= next_heartbeat_ns_) publish_status();
+    log_rejections();
+  }
+
+  // The GUID of a received sample's writer (cached per publication handle: the lookup allocates).
+  std::optional<common::RejectionLog::Writer> writer_of(dds_entity_t reader,
+                                                        dds_instance_handle_t handle) {
+    if (const auto it = writers_.find(handle); it != writers_.end()) return it->second;
+    dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader, handle);
+    if (endpoint == nullptr) return std::nullopt;
+    common::RejectionLog::Writer guid{};
+    std::memcpy(guid.data(), endpoint->key.v, guid.size());
+    dds_builtintopic_free_endpoint(endpoint);
+    if (writers_.size() < 4096) writers_.emplace(handle, guid);
+    return guid;
+  }
+  static common::GuidPrefix prefix_of(const common::RejectionLog::Writer& guid) {
+    common::GuidPrefix prefix{};
+    std::memcpy(prefix.data(), guid.data(), prefix.size());
+    return prefix;
+  }
+  // The writer of `topic`'s sample is the run's participant of the topic's role (pinned), else
+  // the sample is foreign: rejected, counted, logged once (docs/topics.md, "Who may write what").
+  bool accept_writer(const char* topic, dds_entity_t reader, const dds_sample_info_t& info) {
+    const char* role = common::topics::writer_role(topic);
+    if (role == nullptr) return true;
+    const auto writer = writer_of(reader, info.publication_handle);
+    if (writer && roles_.is_holder(role, prefix_of(*writer))) return true;
+    reject(topic, info, common::RejectReason::kForeignWriter,
+           "not a writer of this run's " + std::string(role) + ": its samples are not used");
+    return false;
+  }
+
+  void check_clock_conflict() {
+    if (ended_ || run_id_ == 0) return;
+    const std::string conflict = roles_.conflict(kClock, 0, monotonic_ns());
+    if (!conflict.empty()) {
+      fail(conflict + " on domain " + std::to_string(options_.domain_id) +
+           " (two runs on one domain id? give each run its own --domain)");
+    }
+  }
+
+  void log_rejections() {
+    const std::int64_t now = monotonic_ns();
+    if (now - last_rejection_summary_ns_ < 1000000000LL) return;
+    last_rejection_summary_ns_ = now;
+    if (const std::string summary = rejections_.take_summary(now); !summary.empty()) {
+      log_->warn("{}", summary);
+    }
   }
 
   void publish_status() {
@@ -207,7 +268,22 @@ class Plant {
     s.mode = hil_MODE_LOCKSTEP;
     s.heartbeat = ++heartbeat_;
     s.last_step = last_step_;
-    s.rejected_samples = rejected_;
+    s.rejected_samples = rejections_.total();
+    s.foreign_writers = static_cast<std::uint32_t>(rejections_.foreign_writers());
+    hil_RejectionCount reasons[common::kRejectReasons];
+    const auto counts = rejections_.by_reason();
+    std::uint32_t n = 0;
+    for (std::size_t i = 0; i < counts.size(); ++i) {
+      if (counts[i] == 0) continue;
+      std::memset(&reasons[n], 0, sizeof reasons[n]);
+      copy_bounded(reasons[n].reason, common::to_string(static_cast<common::RejectReason>(i)));
+      reasons[n].count = counts[i];
+      ++n;
+    }
+    s.rejected_by_reason._buffer = n > 0 ? reasons : nullptr;  // not owned: a local array
+    s.rejected_by_reason._length = n;
+    s.rejected_by_reason._maximum = n;
+    s.rejected_by_reason._release = false;
     s.wall_time_ns = monotonic_ns();
     copy_bounded(s.message, message_);
     const dds_return_t rc = dds_write(status_writer_, &s);
@@ -284,6 +360,20 @@ class Plant {
     return out;
   }
 
+  static RunConfigCopy copy_config(const hil_RunConfig& c) {
+    RunConfigCopy copy;
+    copy.run_id = c.run_id;
+    copy.scenario_name = c.scenario_name;
+    copy.scenario_digest = c.scenario_digest;
+    copy.scenario_toml = c.scenario_toml != nullptr ? c.scenario_toml : "";
+    copy.dt_ns = c.dt_ns;
+    copy.steps = c.steps;
+    copy.mode = c.mode;
+    copy.required = names(c.required);
+    copy.acknowledging = names(c.acknowledging);
+    return copy;
+  }
+
   const common::Scenario& accept_run_config() {
     const std::int64_t deadline =
         monotonic_ns() + static_cast<std::int64_t>(options_.config_timeout_s * 1e9);
@@ -305,20 +395,35 @@ class Plant {
         next_notice = now + 2000000000LL;
       }
       pump();
+      // Only the run's one clock configures it (docs/topics.md, "Who may write what"): a second
+      // live clock refuses the run; a configuration from another participant is foreign. The
+      // clock's status may come after its durable configuration: the configuration waits.
+      if (const std::string conflict = roles_.conflict(kClock, 0, monotonic_ns());
+          !conflict.empty()) {
+        throw std::runtime_error("refusing the run: " + conflict + " on domain " +
+                                 std::to_string(options_.domain_id) +
+                                 " (two runs on one domain id? give each run its own --domain)");
+      }
       take_each<hil_RunConfig>(
-          config_reader_, [&](const hil_RunConfig& c, const dds_sample_info_t&) {
-            RunConfigCopy copy;
-            copy.run_id = c.run_id;
-            copy.scenario_name = c.scenario_name;
-            copy.scenario_digest = c.scenario_digest;
-            copy.scenario_toml = c.scenario_toml != nullptr ? c.scenario_toml : "";
-            copy.dt_ns = c.dt_ns;
-            copy.steps = c.steps;
-            copy.mode = c.mode;
-            copy.required = names(c.required);
-            copy.acknowledging = names(c.acknowledging);
-            config = std::move(copy);
+          config_reader_, [&](const hil_RunConfig& c, const dds_sample_info_t& info) {
+            const auto writer = writer_of(config_reader_, info.publication_handle);
+            if (!writer) return;
+            pending_configs_[prefix_of(*writer)] = copy_config(c);
           });
+      if (const auto clock = roles_.holder(kClock, 0, monotonic_ns())) {
+        for (auto it = pending_configs_.begin(); it != pending_configs_.end();) {
+          if (it->first == clock->prefix) {
+            config = it->second;
+            ++it;
+          } else {
+            ++rejected_configs_;
+            log_->warn("rejected {} sample from participant {}: not the clock ({})", kRunConfig,
+                       common::to_string(it->first), clock->describe());
+            it = pending_configs_.erase(it);
+          }
+        }
+        if (config && !roles_.pin(kClock, 0, monotonic_ns())) config.reset();
+      }
     }
     // The configuration is taken once: later samples (another run) are not this process's.
     dds_waitset_detach(waitset_, config_condition_);
@@ -373,12 +478,11 @@ class Plant {
   }
 
   void on_tick(const hil_ClockTick& tick, const dds_sample_info_t& info) {
+    if (run_id_ == 0) return;  // no run yet: no clock pinned, nothing to judge by
+    if (!accept_writer(kControl, control_reader_, info)) return;
     if (tick.stamp.run_id != run_id_) {
-      if (run_id_ != 0) {
-        reject(
-            kControl, info,
-            "run " + std::to_string(tick.stamp.run_id) + ", expected " + std::to_string(run_id_));
-      }
+      reject(kControl, info, common::RejectReason::kOtherRun,
+             "run " + std::to_string(tick.stamp.run_id) + ", expected " + std::to_string(run_id_));
       return;
     }
     switch (tick.kind) {
@@ -407,28 +511,35 @@ class Plant {
     }
   }
 
-  void reject(const char* topic, const dds_sample_info_t& info, const std::string& why) {
-    ++rejected_;
+  // Counted by reason; logged in full the first time for its (topic, writer, reason), then in the
+  // once-a-second summary (RejectionLog).
+  void reject(const char* topic, const dds_sample_info_t& info, common::RejectReason reason,
+              const std::string& why) {
     const dds_entity_t reader =
         std::strcmp(topic, kActuatorOutput) == 0 ? output_reader_ : control_reader_;
-    log_->warn("rejected {} sample from writer {}: {}", topic,
-               writer_guid(reader, info.publication_handle), why);
+    const auto writer = writer_of(reader, info.publication_handle);
+    if (!rejections_.count(topic, writer.value_or(common::RejectionLog::Writer{}), reason)) return;
+    log_->warn(
+        "rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "
+        "once-a-second summary)",
+        topic, writer_guid(reader, info.publication_handle), why, common::to_string(reason));
   }
 
   bool accept_stamp(const hil_StepStamp& stamp, const char* topic, const dds_sample_info_t& info,
                     std::optional<std::uint64_t> expected_step) {
     if (stamp.run_id != run_id_) {
-      reject(topic, info,
+      reject(topic, info, common::RejectReason::kOtherRun,
              "run " + std::to_string(stamp.run_id) + ", expected " + std::to_string(run_id_));
       return false;
     }
     if (expected_step && stamp.step != *expected_step) {
-      reject(topic, info,
+      reject(topic, info, common::RejectReason::kStep,
              "step " + std::to_string(stamp.step) + ", expected " + std::to_string(*expected_step));
       return false;
     }
     if (stamp.t_ns != static_cast<std::int64_t>(stamp.step) * dt_ns_) {
-      reject(topic, info, "t_ns " + std::to_string(stamp.t_ns) + " is not step x dt");
+      reject(topic, info, common::RejectReason::kStep,
+             "t_ns " + std::to_string(stamp.t_ns) + " is not step x dt");
       return false;
     }
     return true;
@@ -449,8 +560,10 @@ class Plant {
   bool wait_for_peers() {
     return wait_until(
         [this] {
+          // The actuator of this run, known from its status and pinned (docs/topics.md).
           return matched_readers(state_writer_) >= state_readers_ &&
-                 matched_writers(output_reader_) >= 1;
+                 matched_writers(output_reader_) >= 1 &&
+                 roles_.pin(common::names::kActuator, run_id_, monotonic_ns());
         },
         options_.match_timeout);
   }
@@ -476,12 +589,13 @@ class Plant {
 
   void on_output(const hil_ActuatorOutput& output, const dds_sample_info_t& info) {
     if (ended_) return;
+    if (!accept_writer(kActuatorOutput, output_reader_, info)) return;
     // The actuator's safe command at the end of the run (status bit 16, ActuatorOutput.idl): not a
     // step's output; this plant steps only in the barrier, so it has nothing to hold.
     if ((output.status & 16u) != 0u) return;
     if (!accept_stamp(output.stamp, kActuatorOutput, info, next_step_)) return;
     if (!std::isfinite(output.delta_rad) || std::fabs(output.delta_rad) > kMaxDeflectionRad) {
-      reject(kActuatorOutput, info,
+      reject(kActuatorOutput, info, common::RejectReason::kValue,
              "delta_rad " + std::to_string(output.delta_rad) + " is not finite or beyond 90 deg");
       return;
     }
@@ -527,7 +641,14 @@ class Plant {
   std::string message_;
   std::uint64_t heartbeat_ = 0;
   std::uint64_t last_step_ = 0;
-  std::uint64_t rejected_ = 0;
+  // Who holds which role, and what was rejected (docs/topics.md, "Who may write what").
+  common::RoleBook roles_{
+      std::chrono::duration_cast<std::chrono::nanoseconds>(options_.peer_lost).count()};
+  common::RejectionLog rejections_;
+  std::map<dds_instance_handle_t, common::RejectionLog::Writer> writers_;
+  std::map<common::GuidPrefix, RunConfigCopy> pending_configs_;
+  std::uint64_t rejected_configs_ = 0;
+  std::int64_t last_rejection_summary_ns_ = 0;
   std::int64_t next_heartbeat_ns_ = 0;
   std::int64_t clock_seen_ns_ = 0;
 
