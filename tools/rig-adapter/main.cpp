@@ -26,6 +26,7 @@
 #include <cerrno>
 #include <cmath>
 #include <condition_variable>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -43,6 +44,7 @@
 #include "hil/common/process.hpp"   // flags, logger, Shutdown (SIGINT/SIGTERM), monotonic_ns
 #include "hil/common/scenario.hpp"  // only for the simulated aircraft below
 #include "hil/common/timing.hpp"    // DurationHistogram: the input age, in the status
+#include "hil/common/trust.hpp"     // RoleBook, RejectionLog: who may write what (docs/topics.md)
 
 namespace {
 
@@ -60,6 +62,7 @@ constexpr const char* kActuatorOutput = "hil/actuator/output";  // ActuatorOutpu
 }  // namespace topics
 constexpr const char* kPlant = "plant";  // this participant's name
 constexpr const char* kClock = "clock";
+constexpr const char* kActuator = "actuator";  // the role whose samples the rig steps on
 // The per-step data QoS of a real-time run is per_step_qos(256): reliable, volatile, keep-last
 // 256, liveliness 200 ms (NodeRuntime::data_qos, hil::common::kRealtimeDataDepth).
 constexpr std::int32_t kDataDepth = 256;
@@ -222,15 +225,24 @@ class PlantRig {
         // otherwise): never from a default-constructed DomainParticipantQos (docs/transports.md).
         participant_(hdds::transport_from(common, extras), common.domain_id, kPlant) {
     log_->info("plant rig: domain {}, {}", domain_, hdds::describe(participant_.transport()));
+    roles_.watch(kClock);
+    roles_.watch(kActuator);
     // The clock's control ticks (every participant reads them). Created first: TICK_STEP 0 is
     // volatile, and a reader the clock's writer has not matched yet never sees it.
     control_ = participant_.make_reader<hil::ClockTick, hil::ClockTickPubSubType>(
         topics::kControl, hdds::per_step_qos(32),
-        [this](const hil::ClockTick& tick, const hdds::SampleInfo&) { on_control(tick); });
+        [this](const hil::ClockTick& tick, const hdds::SampleInfo& info) {
+          // Only the run's clock (pinned with its configuration) controls the rig: a tick from
+          // any other participant on the domain is not used (docs/topics.md).
+          if (!roles_.is_holder(kClock, prefix_of(info))) return;
+          on_control(tick);
+        });
     // Everyone's status: the rig watches the clock's heartbeat.
     statuses_ = participant_.make_reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
         topics::kStatus, hdds::status_qos(),
-        [this](const hil::ParticipantStatus& s, const hdds::SampleInfo&) { on_status(s); });
+        [this](const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
+          on_status(s, info);
+        });
     config_reader_ = participant_.make_reader<hil::RunConfig, hil::RunConfigPubSubType>(
         topics::kRunConfig, hdds::durable_qos());  // transient-local: a late joiner still gets it
     // 2. The heartbeat, on its own thread.
@@ -301,7 +313,24 @@ class PlantRig {
         return false;
       }
       config_reader_.wait_for_data(50ms);
-      while (config_reader_.take_next(config)) have = true;  // the latest one counts
+      // The latest one of the one live clock counts; a second clock on the domain refuses the
+      // run (two runs on one domain id), anyone else's configuration is not used.
+      const std::string conflict = roles_.conflict(kClock, 0, monotonic_ns());
+      if (!conflict.empty()) {
+        life_.end(hil::common::kExitFailure,
+                  "refusing the run: " + conflict + " on domain " + std::to_string(domain_));
+        return false;
+      }
+      hil::RunConfig sample;
+      hdds::SampleInfo info;
+      while (config_reader_.take_next(sample, &info)) pending_[prefix_of(info)] = sample;
+      if (const auto clock = roles_.holder(kClock, 0, monotonic_ns())) {
+        const auto it = pending_.find(clock->prefix);
+        if (it != pending_.end() && roles_.pin(kClock, 0, monotonic_ns())) {
+          config = it->second;
+          have = true;
+        }
+      }
     }
     if (!have) return false;
     log_->info("run {}: scenario {}, {} steps of {} ns", config.run_id(),
@@ -351,7 +380,9 @@ class PlantRig {
            life_.state() != hil::STATE_PAUSED) {
       // A consumer is a RELIABLE reader: a best-effort observer (hil-monitor) does not count.
       const bool consumer = state_writer_.matched_reliable_count() >= 1;
-      const bool actuator = output_reader_.matched_count() >= 1;
+      // The run's actuator: matched, and known from its status (pinned: only its samples count).
+      const bool actuator = output_reader_.matched_count() >= 1 &&
+                            roles_.pin(kActuator, run_id_.load(), monotonic_ns());
       if (consumer && actuator) {
         if (life_.on(Event::kMatched)) log_->info("ready: endpoints matched");
       } else {
@@ -431,6 +462,10 @@ class PlantRig {
   // hil/actuator/output (listener thread): every sample is checked, a rejected one is counted and
   // logged with its writer; the latest good one is kept for the next period.
   void on_output(const hil::ActuatorOutput& out, const hdds::SampleInfo& info) {
+    if (!roles_.is_holder(kActuator, prefix_of(info))) {  // not the run's actuator: never used
+      reject(info, hil::common::RejectReason::kForeignWriter, "not the run's actuator");
+      return;
+    }
     const double d = out.delta_rad();
     const bool safe_command = (out.status() & kSafeStateBit) != 0;
     std::lock_guard<std::mutex> lock(elevator_mutex_);  // never held across a DDS write
@@ -445,9 +480,7 @@ class PlantRig {
             std::to_string(*elevator_.step);
     }
     if (!why.empty()) {
-      rejected_.fetch_add(1);
-      log_->warn("rejected {} sample from writer {}: {}", topics::kActuatorOutput,
-                 hdds::writer_guid(info), why);
+      reject(info, hil::common::RejectReason::kValue, why);
       return;
     }
     elevator_.delta_rad = d;  // a safe-state command is applied too, but it is not a step's sample
@@ -477,8 +510,30 @@ class PlantRig {
 
   // 5. hil/participant/status (listener thread): the clock's heartbeat. Belt and braces: if
   // TICK_STEP 0 was lost after all, the clock's own status (RUNNING, this run) starts the rig.
-  void on_status(const hil::ParticipantStatus& s) {
+  // Counted; logged in full once per writer and reason (a flood costs a counter, not a line).
+  void reject(const hdds::SampleInfo& info, hil::common::RejectReason reason,
+              const std::string& why) {
+    rejected_.fetch_add(1);
+    if (!rejections_.count(topics::kActuatorOutput, hdds::writer_guid_bytes(info), reason)) return;
+    log_->warn("rejected {} sample from writer {}: {} ({}; further ones only counted)",
+               topics::kActuatorOutput, hdds::writer_guid(info), why,
+               hil::common::to_string(reason));
+  }
+
+  static hil::common::GuidPrefix prefix_of(const hdds::SampleInfo& info) {
+    const auto guid = hdds::writer_guid_bytes(info);
+    hil::common::GuidPrefix prefix{};
+    std::copy(guid.begin(), guid.begin() + 12, prefix.begin());
+    return prefix;
+  }
+
+  void on_status(const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
+    // Who is who: a status names its participant's role (the clock, the actuator).
+    roles_.observe(s.participant().to_string(), prefix_of(info), s.pid(), s.host().to_string(),
+                   s.run_id(), s.state() == hil::STATE_FINISHED || s.state() == hil::STATE_ERROR,
+                   monotonic_ns());
     if (s.participant().to_string() != kClock) return;
+    if (roles_.pinned(kClock) && !roles_.is_holder(kClock, prefix_of(info))) return;
     clock_seen_ns_.store(monotonic_ns());
     const std::uint64_t run = run_id_.load();
     if (run != 0 && s.run_id() == run && s.state() == hil::STATE_RUNNING) {
@@ -560,6 +615,10 @@ class PlantRig {
   Elevator elevator_;
   std::atomic<std::int64_t> clock_seen_ns_{0};     // CLOCK_MONOTONIC of the clock's last heartbeat
   std::atomic<std::int64_t> clock_running_ns_{0};  // when its status first said RUNNING, this run
+  // Who holds the roles whose samples the rig takes (clock, actuator), and what it rejected.
+  hil::common::RoleBook roles_{500'000'000};
+  hil::common::RejectionLog rejections_;
+  std::map<hil::common::GuidPrefix, hil::RunConfig> pending_;  // configurations by writer
   hdds::Participant participant_;  // owns every entity: deleted last, no /dev/shm files left
   hdds::Reader<hil::ClockTick, hil::ClockTickPubSubType> control_;
   hdds::Reader<hil::ParticipantStatus, hil::ParticipantStatusPubSubType> statuses_;
