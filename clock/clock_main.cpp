@@ -263,13 +263,6 @@ class ClockNode : public hil::clock::ClockTransport {
 
   // Listener callbacks: copy the sample into the core's terms (nothing here can throw on a
   // foreign sample: strings are bounded, enums mapped).
-  static hil::common::GuidPrefix prefix_of(const hdds::SampleInfo& info) {
-    const auto bytes = hdds::writer_guid_bytes(info);
-    hil::common::GuidPrefix prefix{};
-    std::copy(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(prefix.size()),
-              prefix.begin());
-    return prefix;
-  }
   void on_status(const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
     hil::clock::PeerStatus peer;
     peer.name = s.participant().to_string();
@@ -280,7 +273,7 @@ class ClockNode : public hil::clock::ClockTransport {
     peer.pid = s.pid();
     peer.stale_inputs = s.stale_inputs();
     peer.input_max_age_ns = s.input_max_age_ns();
-    peer.prefix = prefix_of(info);
+    peer.prefix = hdds::writer_prefix(info);
     core_->on_status(peer);
   }
   void on_ack(const hil::StepAck& a, const hdds::SampleInfo& info) {
@@ -293,7 +286,7 @@ class ClockNode : public hil::clock::ClockTransport {
     ack.step = a.stamp().step();
     ack.ok = a.ok();
     ack.writer = [&info] { return hdds::writer_guid(info); };
-    ack.prefix = prefix_of(info);
+    ack.prefix = hdds::writer_prefix(info);
     ack.guid = hdds::writer_guid_bytes(info);
     core_->on_ack(ack, arrived_ns);
   }

@@ -303,14 +303,6 @@ void StatusPublisher::loop() {
 
 namespace {
 
-GuidPrefix prefix_of(const dds::SampleInfo& info) {
-  const auto bytes = dds::writer_guid_bytes(info);
-  GuidPrefix prefix{};
-  std::copy(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(prefix.size()),
-            prefix.begin());
-  return prefix;
-}
-
 RejectionLog::Writer writer_of(const dds::SampleInfo& info) {
   return dds::writer_guid_bytes(info);
 }
@@ -363,7 +355,7 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
       topics::kStatus, dds::status_qos(),
       [this](const hil::ParticipantStatus& status, const dds::SampleInfo& info) {
         const std::string who = status.participant().to_string();
-        const GuidPrefix prefix = prefix_of(info);
+        const GuidPrefix prefix = dds::writer_prefix(info);
         const std::int64_t now = monotonic_ns();
         roles_.observe(who, prefix, status.pid(), status.host().to_string(), status.run_id(),
                        status.state() == hil::STATE_FINISHED || status.state() == hil::STATE_ERROR,
@@ -660,7 +652,7 @@ void NodeRuntime::check_latest_input() {
 bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) noexcept {
   const char* role = topics::writer_role(topic);
   if (role == nullptr) return true;  // status and acks: checked by their readers
-  const GuidPrefix prefix = prefix_of(info);
+  const GuidPrefix prefix = dds::writer_prefix(info);
   if (roles_.is_holder(role, prefix)) return true;
   reject(topic, info, RejectReason::kForeignWriter, [&] {
     const auto holder = roles_.pinned(role);
@@ -675,7 +667,7 @@ bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) 
 bool NodeRuntime::from_role_holder(const std::string& role,
                                    const dds::SampleInfo& info) const noexcept {
   try {
-    return !roles_.pinned(role) || roles_.is_holder(role, prefix_of(info));
+    return !roles_.pinned(role) || roles_.is_holder(role, dds::writer_prefix(info));
   } catch (...) {
     return false;
   }
@@ -722,7 +714,7 @@ const Scenario& NodeRuntime::accept_run_config() {
     hil::RunConfig sample;
     while (config_reader_.take_next(sample, &info)) {
       // Kept per writer (a few: the clock's, and any foreign one), judged below.
-      const GuidPrefix prefix = prefix_of(info);
+      const GuidPrefix prefix = dds::writer_prefix(info);
       auto it = std::find_if(configs.begin(), configs.end(),
                              [&](const auto& entry) { return entry.first == prefix; });
       if (it != configs.end()) {
@@ -948,7 +940,7 @@ bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
     });
     const char* role = topics::writer_role(topic);
     if (realtime() && stamp.step() > *expected_step && role != nullptr &&
-        roles_.is_holder(role, prefix_of(info)) && !ended_.load()) {
+        roles_.is_holder(role, dds::writer_prefix(info)) && !ended_.load()) {
       // The topic's own writer is past the step this participant waits for: the writer's history
       // (kRealtimeDataDepth samples) overflowed while this participant was behind, and the step
       // is lost for good. Waiting would end only at the step timeout, rejecting every later

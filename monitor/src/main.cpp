@@ -556,11 +556,9 @@ int run_list(const NodeOptions& options, double wait_s, const std::vector<std::s
             std::lock_guard<std::mutex> lock(mutex);
             status[s.participant().to_string() + "@" + s.host().to_string() + ":" +
                    std::to_string(s.pid())] = s;
-            const auto bytes = hdds::writer_guid_bytes(info);
-            hil::common::GuidPrefix prefix{};
-            std::copy(bytes.begin(), bytes.begin() + 12, prefix.begin());
             if (name_of_prefix.size() < 1024) {
-              name_of_prefix[hil::common::to_string(prefix)] = s.participant().to_string();
+              name_of_prefix[hil::common::to_string(hdds::writer_prefix(info))] =
+                  s.participant().to_string();
             }
           });
   // What is still missing of the expectations ("" once every one is met).

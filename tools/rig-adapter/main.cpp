@@ -234,7 +234,7 @@ class PlantRig {
         [this](const hil::ClockTick& tick, const hdds::SampleInfo& info) {
           // Only the run's clock (pinned with its configuration) controls the rig: a tick from
           // any other participant on the domain is not used (docs/topics.md).
-          if (!roles_.is_holder(kClock, prefix_of(info))) return;
+          if (!roles_.is_holder(kClock, hdds::writer_prefix(info))) return;
           on_control(tick);
         });
     // Everyone's status: the rig watches the clock's heartbeat.
@@ -323,7 +323,7 @@ class PlantRig {
       }
       hil::RunConfig sample;
       hdds::SampleInfo info;
-      while (config_reader_.take_next(sample, &info)) pending_[prefix_of(info)] = sample;
+      while (config_reader_.take_next(sample, &info)) pending_[hdds::writer_prefix(info)] = sample;
       if (const auto clock = roles_.holder(kClock, 0, monotonic_ns())) {
         const auto it = pending_.find(clock->prefix);
         if (it != pending_.end() && roles_.pin(kClock, 0, monotonic_ns())) {
@@ -462,7 +462,8 @@ class PlantRig {
   // hil/actuator/output (listener thread): every sample is checked, a rejected one is counted and
   // logged with its writer; the latest good one is kept for the next period.
   void on_output(const hil::ActuatorOutput& out, const hdds::SampleInfo& info) {
-    if (!roles_.is_holder(kActuator, prefix_of(info))) {  // not the run's actuator: never used
+    if (!roles_.is_holder(kActuator,
+                          hdds::writer_prefix(info))) {  // not the run's actuator: never used
       reject(info, hil::common::RejectReason::kForeignWriter, "not the run's actuator");
       return;
     }
@@ -520,20 +521,14 @@ class PlantRig {
                hil::common::to_string(reason));
   }
 
-  static hil::common::GuidPrefix prefix_of(const hdds::SampleInfo& info) {
-    const auto guid = hdds::writer_guid_bytes(info);
-    hil::common::GuidPrefix prefix{};
-    std::copy(guid.begin(), guid.begin() + 12, prefix.begin());
-    return prefix;
-  }
-
   void on_status(const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
     // Who is who: a status names its participant's role (the clock, the actuator).
-    roles_.observe(s.participant().to_string(), prefix_of(info), s.pid(), s.host().to_string(),
-                   s.run_id(), s.state() == hil::STATE_FINISHED || s.state() == hil::STATE_ERROR,
+    roles_.observe(s.participant().to_string(), hdds::writer_prefix(info), s.pid(),
+                   s.host().to_string(), s.run_id(),
+                   s.state() == hil::STATE_FINISHED || s.state() == hil::STATE_ERROR,
                    monotonic_ns());
     if (s.participant().to_string() != kClock) return;
-    if (roles_.pinned(kClock) && !roles_.is_holder(kClock, prefix_of(info))) return;
+    if (roles_.pinned(kClock) && !roles_.is_holder(kClock, hdds::writer_prefix(info))) return;
     clock_seen_ns_.store(monotonic_ns());
     const std::uint64_t run = run_id_.load();
     if (run != 0 && s.run_id() == run && s.state() == hil::STATE_RUNNING) {

@@ -56,6 +56,13 @@ std::array<std::uint8_t, 16> writer_guid_bytes(const SampleInfo& info) {
   return bytes;
 }
 
+hil::common::GuidPrefix writer_prefix(const SampleInfo& info) {
+  const auto bytes = writer_guid_bytes(info);
+  hil::common::GuidPrefix prefix{};
+  for (std::size_t i = 0; i < prefix.size(); ++i) prefix[i] = bytes[i];
+  return prefix;
+}
+
 std::string writer_guid(const SampleInfo& info) {
   return writer_guid(info.publication_handle);
 }

@@ -17,6 +17,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "hil/common/trust.hpp"
+
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -37,6 +39,8 @@ std::string writer_guid(const SampleInfo& info);
 std::string writer_guid(const eprosima::fastrtps::rtps::InstanceHandle_t& publication_handle);
 // The 16 bytes of a received sample's writer GUID: its participant's GUID prefix is the first 12.
 std::array<std::uint8_t, 16> writer_guid_bytes(const SampleInfo& info);
+// The GUID prefix of a received sample's writer: its DDS participant (hil/common/trust.hpp).
+hil::common::GuidPrefix writer_prefix(const SampleInfo& info);
 
 // A matched peer went away: reported on the reader (writer lost) or the writer (reader lost).
 struct PeerLost {
