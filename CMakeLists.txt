@@ -37,6 +37,7 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)  # the keystore's checks (docs/security.md); Fast DDS's plugins use it too
 
 # Pure cores first (no DDS), then the contract, the shared plumbing, then the nodes and tools.
 add_subdirectory(plant)

@@ -420,6 +420,9 @@ int main(int argc, char** argv) {
   } catch (const ScenarioError& e) {
     log->error("{}", e.what());
     return kExitUsage;
+  } catch (const hdds::SecurityError& e) {  // a bad keystore file, named
+    log->error("{}", e.what());
+    return kExitUsage;
   } catch (const std::exception& e) {
     log->error("{}", e.what());
     return kExitFailure;

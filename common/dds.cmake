@@ -9,7 +9,7 @@ add_library(hil_dds STATIC
   src/dds/domain.cpp)
 target_include_directories(hil_dds PUBLIC include)
 target_link_libraries(hil_dds PUBLIC hil::idl hil::process fastrtps Threads::Threads
-  PRIVATE hil::warnings)
+  PRIVATE OpenSSL::Crypto hil::warnings)
 add_library(hil::dds ALIAS hil_dds)
 
 # hil_node: the runtime every lockstep participant shares (docs/lockstep.md).

@@ -12,7 +12,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools docker-compose
   gnuplot-nox iproute2 util-linux procps psmisc jq
   libcpp-httplib-dev libjs-dygraphs chromium
-  zlib1g-dev
+  zlib1g-dev libssl-dev openssl
   python3-numpy
 )
 # Node.js and npm run the monitor's independent checks (the MCAP reader, the browser test; their

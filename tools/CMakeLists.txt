@@ -4,5 +4,8 @@ add_executable(hil-latency latency/main.cpp latency/stats.cpp)
 target_include_directories(hil-latency PRIVATE latency)
 target_link_libraries(hil-latency PRIVATE hil::dds hil::process nlohmann_json::nlohmann_json
   hil::warnings)
+# hil-keystore — the DDS Security keystore of a run: CAs, governance, enclaves (docs/security.md)
+add_executable(hil-keystore keystore/main.cpp)
+target_link_libraries(hil-keystore PRIVATE hil::process CLI11::CLI11 hil::warnings)
 add_subdirectory(rig-adapter)  # hil-rig-adapter-template (tools/rig-adapter/README.md)
 add_subdirectory(rig-check)  # hil-rig-check, the conformance check of a participant (docs/rig-check.md)

@@ -1043,6 +1043,9 @@ int run_node_main(int argc, char** argv, const std::string& name, const std::str
     log->error("{}", e.what());
     if (runtime) runtime->apply(LifecycleEvent::kFailed, e.what());
     status = kExitUsage;
+  } catch (const dds::SecurityError& e) {  // a bad keystore file, named: like a bad scenario
+    log->error("{}", e.what());
+    status = kExitUsage;
   } catch (const RunRefused& e) {
     log->error("{}", e.what());
     // The refusal (status ERROR with the reason) must reach the clock before this participant goes.

@@ -68,6 +68,7 @@ struct Options {
   std::string discovery_server = "127.0.0.1:11811";
   bool shm = false;
   bool no_shm = false;
+  std::string security;    // --security DIR: DDS Security (docs/security.md)
   bool dashboard = false;  // hil-monitor serve during the run (docs/monitor-dashboard.md)
   int dashboard_port = 0;  // 0: a free port
   double dashboard_linger_s = 0.0;
@@ -423,6 +424,10 @@ int main(int argc, char** argv) {
   app.add_flag("--shm", opt.shm,
                "loopback profile: also Fast DDS's shared-memory transport, for every process "
                "(off by default: docs/transports.md)");
+  app.add_option("--security", opt.security,
+                 "DDS Security for every process from the keystore DIR (hil-keystore; "
+                 "docs/security.md); if DIR does not exist, a throw-away keystore is made in the "
+                 "run folder");
   app.add_flag("--no-shm", opt.no_shm,
                "loopback profile: UDPv4 on 127.0.0.1 only (the default; overrides --shm)");
   app.add_flag("--dashboard", opt.dashboard,
@@ -507,6 +512,39 @@ int main(int argc, char** argv) {
     transport_args.insert(transport_args.end(), {"--discovery-server", opt.discovery_server});
   }
   if (opt.shm && !opt.no_shm) transport_args.push_back("--shm");
+  if (!opt.security.empty()) {
+    std::string keystore = opt.security;
+    if (!fs::exists(keystore)) {
+      // A throw-away keystore for this run only: its CA keys lie next to it, so it proves
+      // nothing to anyone else (docs/security.md); a lab makes one with hil-keystore and keeps
+      // the CA keys off the machines.
+      keystore = run_dir + "/keystore";
+      fs::remove_all(keystore, ec);
+      std::vector<std::vector<std::string>> steps = {{"create", keystore}};
+      for (const char* who :
+           {common::names::kClock, common::names::kPlant, common::names::kActuator,
+            common::names::kController, common::names::kRecorder, "monitor"}) {
+        steps.push_back({"enclave", keystore, who});
+      }
+      for (const auto& args : steps) {
+        std::string command = bin + "/hil-keystore";
+        for (const auto& a : args) command += " '" + a + "'";
+        command += " >>'" + run_dir + "/keystore.log' 2>&1";
+        if (std::system(command.c_str()) != 0) {  // NOLINT(cert-env33-c): our own tool, quoted
+          log->error("--security: hil-keystore {} failed (see {}/keystore.log)", args.front(),
+                     run_dir);
+          return common::kExitFailure;
+        }
+      }
+      log->warn(
+          "--security {}: no such keystore; made a throw-away one in {} (its CA keys are in "
+          "it: for this run only)",
+          opt.security, keystore);
+    }
+    keystore = fs::absolute(keystore).lexically_normal().string();
+    transport_args.insert(transport_args.end(), {"--security", keystore});
+    opt.security = keystore;
+  }
 
   // The children: the clock first, then every node that is not external.
   std::vector<launcher::Child> children;
@@ -702,6 +740,7 @@ int main(int argc, char** argv) {
   node_options.transport_extras.no_data_sharing = true;
   node_options.transport_extras.shm = opt.shm;
   node_options.transport_extras.no_shm = opt.no_shm;
+  node_options.transport_extras.security = opt.security;
   node_options.config_timeout_s = opt.wait_timeout_s + 5.0;
   common::NodeTiming timing;
   timing.config_timeout =

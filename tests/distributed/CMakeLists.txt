@@ -11,7 +11,7 @@ add_executable(hil-shm-check hil_shm_check.cpp)
 target_link_libraries(hil-shm-check PRIVATE hil::launcher hil::warnings)
 set_target_properties(hil-inject hil-intruder hil-shm-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-inject hil-intruder hil-shm-check)
+set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-inject hil-intruder hil-shm-check hil-keystore)
 set(HIL_DISTRIBUTED_ENV
   HIL_BIN=${CMAKE_BINARY_DIR}/bin
   HIL_TEST_BIN=${CMAKE_BINARY_DIR}/tests
@@ -68,6 +68,10 @@ foreach(intrusion forge qos garbage churn)
 endforeach()
 foreach(role plant clock)
   hil_distributed_test(containment.claim_${role} 150 containment.sh claim ${role})
+endforeach()
+# DDS Security (docs/security.md): keystore, secure run, unauthenticated and unpermitted peers.
+foreach(case equals_sim unauthenticated permissions bad_files)
+  hil_distributed_test(security.${case} 200 security.sh ${case})
 endforeach()
 if(TARGET hil-plant-cyclone)  # the plant on Cyclone DDS pins its writers too
   hil_distributed_test(containment.forge.cyclone 150 containment.sh forge cyclone)

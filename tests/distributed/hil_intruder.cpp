@@ -21,6 +21,9 @@
 //   hil-intruder --domain D --mode claim --role plant
 //     Statuses that say it is the run's `role` (READY, with the run's id): a second participant in
 //     that role.
+//   hil-intruder --domain D --security K --mode write --topic hil/actuator/command
+//     One command sample, if its enclave's permissions let it create the writer ("refused: ..."
+//     and exit 3 if not, and if its participant could not be created at all).
 //
 // In every mode it prints "injecting" once its endpoints exist (and, for forge and claim, the run
 // id is known) and it has published a first round, then "delivered" once the run's readers
@@ -565,15 +568,43 @@ int churn(const Options& options, hdds::Participant& p, RunWatch& run,
 
 }  // namespace
 
+// One writer on `topic` (a contract topic), one sample once a reader matched: with --security, what
+// the permissions of the intruder's enclave allow. Prints "refused: WHY" if the writer could not
+// be created (exit 3), "written" once a reader acknowledged the sample (exit 0).
+int write_one(hdds::Participant& p, const std::string& topic,
+              std::chrono::steady_clock::time_point deadline) {
+  try {
+    auto writer = p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
+        topic, hdds::per_step_qos());
+    while (writer.matched_count() == 0 && std::chrono::steady_clock::now() < deadline &&
+           !Shutdown::requested()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    hil::ActuatorCommand c;
+    c.u_rad(0.4);
+    writer.write(c);
+    say(writer.wait_for_acknowledgments(std::chrono::milliseconds(5000)) ? "written"
+                                                                         : "not delivered");
+    return 0;
+  } catch (const std::exception& e) {
+    std::printf("refused: %s\n", e.what());
+    std::fflush(stdout);
+    return 3;
+  }
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"hil-intruder: a hostile participant on a run's domain (a test tool)"};
   Options options;
   hil::common::add_common_options(app, options.common,
                                   hil::common::kDdsOptions | hil::common::kLogOptions);
   hdds::add_transport_extra_options(app, options.extras);
-  app.add_option("--mode", options.mode, "forge | qos | garbage | churn | claim")
+  std::string topic = topics::kActuatorCommand;
+  app.add_option("--mode", options.mode, "forge | qos | garbage | churn | claim | write")
       ->required()
-      ->check(CLI::IsMember({"forge", "qos", "garbage", "churn", "claim"}));
+      ->check(CLI::IsMember({"forge", "qos", "garbage", "churn", "claim", "write"}));
+  app.add_option("--topic", topic, "write: the topic (an ActuatorCommand-typed one)")
+      ->capture_default_str();
   app.add_option("--role", options.role, "claim: the role to claim")->capture_default_str();
   app.add_option("--timeout-s", options.timeout_s, "give up after this long")
       ->capture_default_str();
@@ -583,14 +614,27 @@ int main(int argc, char** argv) {
   const auto deadline =
       std::chrono::steady_clock::now() +
       std::chrono::milliseconds(static_cast<std::int64_t>(options.timeout_s * 1000));
-  hdds::Participant participant(hdds::transport_from(options.common, options.extras),
-                                options.common.domain_id, kName);
-  RunWatch run(participant);
-  int status = 0;
-  if (options.mode == "forge") status = forge(participant, run, deadline);
-  if (options.mode == "claim") status = claim(participant, run, options.role, deadline);
-  if (options.mode == "qos") status = mismatch(participant, run, deadline);
-  if (options.mode == "garbage") status = garbage(participant, run, deadline);
-  if (options.mode == "churn") status = churn(options, participant, run, deadline);
-  return status;
+  std::unique_ptr<hdds::Participant> made;
+  try {
+    made = std::make_unique<hdds::Participant>(hdds::transport_from(options.common, options.extras),
+                                               options.common.domain_id, kName);
+  } catch (const std::exception& e) {
+    std::printf("refused: %s\n", e.what());
+    return 3;
+  }
+  hdds::Participant& participant = *made;
+  if (options.mode == "write") return write_one(participant, topic, deadline);
+  try {
+    RunWatch run(participant);
+    int status = 0;
+    if (options.mode == "forge") status = forge(participant, run, deadline);
+    if (options.mode == "claim") status = claim(participant, run, options.role, deadline);
+    if (options.mode == "qos") status = mismatch(participant, run, deadline);
+    if (options.mode == "garbage") status = garbage(participant, run, deadline);
+    if (options.mode == "churn") status = churn(options, participant, run, deadline);
+    return status;
+  } catch (const std::exception& e) {  // e.g. its permissions do not allow an endpoint
+    std::printf("refused: %s\n", e.what());
+    return 3;
+  }
 }

@@ -3,11 +3,22 @@
 #include <arpa/inet.h>
 #include <ifaddrs.h>
 #include <netinet/in.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <climits>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include <openssl/err.h>
+#include <openssl/pem.h>
+#include <openssl/pkcs7.h>
+#include <openssl/x509.h>
 
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/common/Locator.h>
@@ -124,6 +135,9 @@ void add_transport_extra_options(CLI::App& app, TransportExtras& extras) {
                "Fast DDS 2.9.1 can leave a participant deaf, docs/transports.md)");
   app.add_flag("--no-shm", extras.no_shm,
                "loopback profile: UDPv4 on 127.0.0.1 only (the default; overrides --shm)");
+  app.add_option("--security", extras.security,
+                 "DDS Security from this keystore (hil-keystore create / enclave; "
+                 "docs/security.md): authenticated, access-controlled, encrypted");
 }
 
 TransportOptions transport_from(const hil::common::CommonOptions& options,
@@ -135,8 +149,147 @@ TransportOptions transport_from(const hil::common::CommonOptions& options,
   transport.peers = extras.peers;
   transport.shared_memory = extras.shm && !extras.no_shm;
   if (extras.no_data_sharing) transport.data_sharing = false;
+  transport.security_dir = extras.security;
   return transport;
 }
+
+namespace {
+
+// The keystore's files, checked here so that a bad one is named (Fast DDS's plugins only say that
+// the participant could not be created): each readable; the certificate signed by the identity CA
+// and within its validity; the key the certificate's; the governance and the permissions signed
+// by the permissions CA.
+std::string openssl_error() {
+  const unsigned long code = ERR_get_error();
+  if (code == 0) return "";
+  char text[256];
+  ERR_error_string_n(code, text, sizeof text);
+  ERR_clear_error();
+  return std::string(": ") + text;
+}
+
+X509* read_certificate(const std::string& path) {
+  FILE* file = std::fopen(path.c_str(), "r");
+  if (file == nullptr) throw SecurityError("cannot read " + path + ": " + std::strerror(errno));
+  X509* cert = PEM_read_X509(file, nullptr, nullptr, nullptr);
+  std::fclose(file);
+  if (cert == nullptr) throw SecurityError(path + ": not a PEM certificate" + openssl_error());
+  return cert;
+}
+
+void check_signed(const std::string& path, X509* ca) {
+  BIO* in = BIO_new_file(path.c_str(), "r");
+  if (in == nullptr) throw SecurityError("cannot read " + path + openssl_error());
+  BIO* content = nullptr;
+  PKCS7* p7 = SMIME_read_PKCS7(in, &content);
+  bool ok = false;
+  std::string why;
+  if (p7 == nullptr) {
+    why = "not an S/MIME signed document" + openssl_error();
+  } else {
+    X509_STORE* store = X509_STORE_new();
+    X509_STORE_add_cert(store, ca);
+    BIO* out = BIO_new(BIO_s_mem());
+    ok = PKCS7_verify(p7, nullptr, store, content, out, PKCS7_TEXT) == 1;
+    if (!ok) why = "its signature does not verify against the permissions CA" + openssl_error();
+    BIO_free(out);
+    X509_STORE_free(store);
+    PKCS7_free(p7);
+  }
+  BIO_free(content);
+  BIO_free(in);
+  if (!ok) throw SecurityError(path + ": " + why + " (tampered with, or signed by another CA?)");
+}
+
+void check_keystore(const std::string& dir, const std::string& enclave) {
+  X509* identity_ca = read_certificate(dir + "/identity_ca.cert.pem");
+  X509* permissions_ca = nullptr;
+  X509* cert = nullptr;
+  EVP_PKEY* key = nullptr;
+  try {
+    permissions_ca = read_certificate(dir + "/permissions_ca.cert.pem");
+    const std::string cert_path = enclave + "/cert.pem";
+    cert = read_certificate(cert_path);
+    if (X509_cmp_current_time(X509_get0_notAfter(cert)) <= 0) {
+      throw SecurityError(cert_path +
+                          ": the certificate has expired (make a new one: "
+                          "hil-keystore enclave)");
+    }
+    if (X509_cmp_current_time(X509_get0_notBefore(cert)) >= 0) {
+      throw SecurityError(cert_path + ": the certificate is not valid yet (clock skew?)");
+    }
+    EVP_PKEY* ca_key = X509_get0_pubkey(identity_ca);
+    if (ca_key == nullptr || X509_verify(cert, ca_key) != 1) {
+      ERR_clear_error();
+      throw SecurityError(cert_path + ": not signed by this keystore's identity CA (" + dir +
+                          "/identity_ca.cert.pem)");
+    }
+    const std::string key_path = enclave + "/key.pem";
+    FILE* file = std::fopen(key_path.c_str(), "r");
+    if (file == nullptr) {
+      throw SecurityError("cannot read " + key_path + ": " + std::strerror(errno));
+    }
+    key = PEM_read_PrivateKey(file, nullptr, nullptr, nullptr);
+    std::fclose(file);
+    if (key == nullptr) throw SecurityError(key_path + ": not a PEM private key" + openssl_error());
+    if (X509_check_private_key(cert, key) != 1) {
+      ERR_clear_error();
+      throw SecurityError(key_path + ": this key does not match the certificate " + cert_path);
+    }
+    check_signed(dir + "/governance.p7s", permissions_ca);
+    check_signed(enclave + "/permissions.p7s", permissions_ca);
+  } catch (...) {
+    EVP_PKEY_free(key);
+    X509_free(cert);
+    X509_free(permissions_ca);
+    X509_free(identity_ca);
+    throw;
+  }
+  EVP_PKEY_free(key);
+  X509_free(cert);
+  X509_free(permissions_ca);
+  X509_free(identity_ca);
+}
+
+// The security plugins' properties (Fast DDS's built-in PKI-DH, Access-Permissions, AES-GCM-GMAC)
+// from a keystore.
+void add_security(fdds::DomainParticipantQos& qos, const std::string& dir,
+                  const std::string& participant_name) {
+  const std::string enclave = dir + "/enclaves/" + participant_name;
+  const std::vector<std::pair<const char*, std::string>> files = {
+      {"dds.sec.auth.builtin.PKI-DH.identity_ca", dir + "/identity_ca.cert.pem"},
+      {"dds.sec.auth.builtin.PKI-DH.identity_certificate", enclave + "/cert.pem"},
+      {"dds.sec.auth.builtin.PKI-DH.private_key", enclave + "/key.pem"},
+      {"dds.sec.access.builtin.Access-Permissions.permissions_ca",
+       dir + "/permissions_ca.cert.pem"},
+      {"dds.sec.access.builtin.Access-Permissions.governance", dir + "/governance.p7s"},
+      {"dds.sec.access.builtin.Access-Permissions.permissions", enclave + "/permissions.p7s"},
+  };
+  for (const auto& [property, path] : files) {
+    if (::access(path.c_str(), R_OK) != 0) {
+      throw SecurityError("--security " + dir + ": cannot read " + path + " (" +
+                          std::strerror(errno) + "): the participant '" + participant_name +
+                          "' needs an enclave (hil-keystore enclave " + dir + " " +
+                          participant_name + ")");
+    }
+  }
+  check_keystore(dir, enclave);
+  // Fast DDS wants "file://" and an absolute path.
+  char resolved[PATH_MAX];
+  if (::realpath(dir.c_str(), resolved) == nullptr) {
+    throw SecurityError("--security " + dir + ": " + std::strerror(errno));
+  }
+  const std::string root = resolved;
+  auto& props = qos.properties().properties();
+  props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  for (const auto& [property, path] : files) {
+    props.emplace_back(property, "file://" + root + path.substr(dir.size()));
+  }
+}
+
+}  // namespace
 
 fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
                                            const std::string& participant_name) {
@@ -163,6 +316,7 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
   // transports (UDP multicast on every interface) or to XML profiles.
   fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
   qos.name(participant_name);
+  if (!transport.security_dir.empty()) add_security(qos, transport.security_dir, participant_name);
   qos.transport().use_builtin_transports = false;
   qos.transport().user_transports.clear();
   auto& builtin = qos.wire_protocol().builtin;
@@ -265,6 +419,9 @@ std::string describe(const TransportOptions& transport) {
         << ", discovery-server client of " << transport.discovery_server;
   }
   out << ", no multicast, participant lease " << transport.lease_ms << " ms";
+  if (!transport.security_dir.empty()) {
+    out << ", DDS Security (keystore " << transport.security_dir << ")";
+  }
   return out.str();
 }
 

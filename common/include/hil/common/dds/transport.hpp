@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -47,9 +48,21 @@ struct TransportOptions {
   // distributed.rig.rig_dies: the actuator died of SIGABRT when the free-running plant was
   // killed). hil-latency turns it on to measure it.
   bool data_sharing = false;
+  // DDS Security (the `secure` addition to any profile, docs/security.md): a keystore made by
+  // hil-keystore. Empty: no security. The participant authenticates with the enclave named after
+  // it (enclaves/NAME: cert.pem, key.pem, permissions.p7s) against the keystore's identity CA,
+  // and its permissions and the governance are checked against the permissions CA.
+  std::string security_dir;
   // Participant liveliness (how fast a vanished participant is removed).
   std::int32_t lease_ms = 3000;
   std::int32_t announcement_ms = 500;
+};
+
+// A keystore file that cannot be used (missing, tampered with, expired, a key that is not its
+// certificate's): thrown by participant_qos, naming the file. The processes exit 2 on it.
+class SecurityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 // Extra transport flags that are not in CommonOptions.
@@ -60,6 +73,7 @@ struct TransportExtras {
   // Not a flag: data-sharing off (now the default of every participant, TransportOptions); kept
   // for the processes that must outlive any peer to say so explicitly (hil-run's recorder).
   bool no_data_sharing = false;
+  std::string security;  // --security DIR: DDS Security from the keystore DIR (docs/security.md)
 };
 
 // Registers --peer, --shm and --no-shm on `app`.
