@@ -4,10 +4,13 @@
 # process exits non-zero, no orphan, no /dev/shm leftovers, and timeseries.csv holds every step
 # completed before the kill (a byte prefix of hil-sim's).
 source "$(dirname "$0")/lib.sh"
+#   kill.sh VICTIM [secure]   secure: the run with DDS Security (a throw-away keystore)
 victim=$1
+secure=()
+[ "${2:-}" = secure ] && secure=(--security "$WORK/no-keystore")
 scenario="$SCENARIOS/example9-deadzone.toml"
 run_sim "$scenario" "$WORK/sim"
-start launcher "$HIL_BIN/hil-run" "$scenario" --out "$WORK/run" --no-figures --quiet
+start launcher "$HIL_BIN/hil-run" "$scenario" --out "$WORK/run" --no-figures --quiet "${secure[@]}"
 launcher=$LAST_PID
 at=$((1000 + RANDOM % 4000))
 wait_until 90 rows_at_least "$WORK/run/timeseries.csv" "$at" ||

@@ -3,11 +3,12 @@
 // signatures); this tool only lays out the files and writes the XML, the permissions from one
 // table of who publishes and subscribes what (the contract of docs/topics.md).
 //
-//   hil-keystore create DIR                 identity CA, permissions CA, signed governance
+//   hil-keystore create DIR [--protection encrypt|none]
+//                                           identity CA, permissions CA, signed governance
 //   hil-keystore enclave DIR NAME [--role ROLE] [--days N]
 //                                           NAME's key, certificate (CN=NAME) and signed
 //                                           permissions of ROLE (default: NAME)
-//   hil-keystore governance DIR             rewrite and sign the governance
+//   hil-keystore governance DIR [--protection P]   rewrite and sign the governance
 //   hil-keystore roles                      the permission table
 //
 // Layout: DIR/identity_ca.cert.pem, DIR/permissions_ca.cert.pem, DIR/governance.xml|.p7s,
@@ -140,10 +141,14 @@ constexpr const char* kOrganisation = "hil-testbench";
 constexpr const char* kDomains =
     "<domains><id_range><min>0</min><max>232</max></id_range></domains>";
 
-// Authentication required, join access control, discovery and liveliness protected, and every
-// topic's data encrypted (submessage protection per topic; docs/security.md says why and what
-// it costs).
-std::string governance_xml() {
+// Authentication required, join access control, and discovery, liveliness and every topic's
+// samples (submessage and payload) protected as `protection` says: encrypt (the default) or none
+// (authentication and access control only, readable on the wire).
+// docs/security.md says why encrypt is the default and what each costs.
+std::string governance_xml(const std::string& protection) {
+  // No "sign": with data_protection_kind SIGN, Fast DDS 2.9.1 fails to decode every sample ("Error
+  // decoding encoded payload"), and a run never completes its first step (docs/security.md).
+  const std::string kind = protection == "none" ? "NONE" : "ENCRYPT";
   return std::string(R"(<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
   <domain_access_rules>
@@ -152,8 +157,8 @@ std::string governance_xml() {
          kDomains + R"(
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
-      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <discovery_protection_kind>)" + kind + R"(</discovery_protection_kind>
+      <liveliness_protection_kind>)" + kind + R"(</liveliness_protection_kind>
       <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
@@ -162,8 +167,8 @@ std::string governance_xml() {
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
+          <metadata_protection_kind>)" + kind + R"(</metadata_protection_kind>
+          <data_protection_kind>)" + kind + R"(</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>
@@ -221,17 +226,18 @@ bool sign(const std::string& dir, const std::string& xml, const std::string& p7s
       dir + "/openssl.log", error);
 }
 
-int governance(const std::string& dir) {
+int governance(const std::string& dir, const std::string& protection) {
   std::string error;
-  if (!write_file(dir + "/governance.xml", governance_xml(), error) ||
+  if (!write_file(dir + "/governance.xml", governance_xml(protection), error) ||
       !sign(dir, dir + "/governance.xml", dir + "/governance.p7s", error)) {
     return fail(error);
   }
-  std::printf("%s/governance.p7s: signed by the permissions CA\n", dir.c_str());
+  std::printf("%s/governance.p7s: protection %s, signed by the permissions CA\n", dir.c_str(),
+              protection.c_str());
   return hil::common::kExitOk;
 }
 
-int create(const std::string& dir) {
+int create(const std::string& dir, const std::string& protection) {
   std::string error;
   if (exists(dir + "/identity_ca.cert.pem")) {
     return fail(dir + " is a keystore already (identity_ca.cert.pem exists): not overwritten");
@@ -261,7 +267,9 @@ int create(const std::string& dir) {
       return fail(error);
     }
   }
-  if (const int status = governance(dir); status != hil::common::kExitOk) return status;
+  if (const int status = governance(dir, protection); status != hil::common::kExitOk) {
+    return status;
+  }
   std::printf("%s: identity CA, permissions CA, governance\n", dir.c_str());
   return hil::common::kExitOk;
 }
@@ -313,10 +321,16 @@ int enclave(const std::string& dir, const std::string& name, std::string role, i
 int main(int argc, char** argv) {
   CLI::App app{"hil-keystore: the DDS Security keystore of a run (docs/security.md)"};
   app.require_subcommand(1);
-  std::string dir, name, role;
+  std::string dir, name, role, protection = "encrypt";
   int days = 365;
   auto* create_cmd = app.add_subcommand("create", "identity CA, permissions CA, signed governance");
   create_cmd->add_option("DIR", dir, "the keystore (created)")->required();
+  for (auto* cmd : {create_cmd}) {
+    cmd->add_option("--protection", protection,
+                    "discovery, liveliness and data: encrypt | none (docs/security.md)")
+        ->check(CLI::IsMember({"encrypt", "none"}))
+        ->capture_default_str();
+  }
   auto* enclave_cmd =
       app.add_subcommand("enclave", "a participant's key, certificate and signed permissions");
   enclave_cmd->add_option("DIR", dir, "the keystore")->required();
@@ -327,13 +341,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   auto* governance_cmd = app.add_subcommand("governance", "rewrite and sign the governance");
   governance_cmd->add_option("DIR", dir, "the keystore")->required();
+  governance_cmd
+      ->add_option("--protection", protection, "encrypt | none (docs/security.md)")
+      ->check(CLI::IsMember({"encrypt", "none"}))
+      ->capture_default_str();
   auto* roles_cmd = app.add_subcommand("roles", "the permission table");
   if (const int status = hil::common::parse_command_line(app, argc, argv); status >= 0) {
     return status;
   }
-  if (*create_cmd) return create(dir);
+  if (*create_cmd) return create(dir, protection);
   if (*enclave_cmd) return enclave(dir, name, role, days);
-  if (*governance_cmd) return governance(dir);
+  if (*governance_cmd) return governance(dir, protection);
   if (*roles_cmd) {
     for (const auto& [r, g] : permission_table()) {
       std::string pub, sub;

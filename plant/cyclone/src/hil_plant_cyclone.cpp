@@ -52,8 +52,20 @@ int main(int argc, char** argv) {
          "--cyclone-trace-categories", options.network.trace_categories,
          "Cyclone trace: categories (e.g. config,discovery) or a verbosity (finest, fine, config)")
       ->default_str("config,discovery");
+  std::string security;
+  app.add_option("--security", security,
+                 "refused: this plant cannot join a secure run (docs/cyclone-plant.md)");
   try {
     app.parse(argc, argv);
+    if (!security.empty()) {
+      // Debian's Cyclone DDS 0.10.2 packages ship no DDS Security plugin libraries
+      // (libdds_security_auth and the rest): a secure run's participants would not authenticate
+      // it, and it would take part unprotected. Refused rather than half-joined.
+      throw CLI::ValidationError(
+          "--security", "Debian's Cyclone DDS 0.10.2 ships no DDS Security plugins: "
+                        "hil-plant-cyclone cannot join a secure run (use hil-plant, or a run "
+                        "without --security)");
+    }
     if (transport == "lan") {
       if (interface_address.empty()) {
         throw CLI::ValidationError("--interface",
