@@ -27,3 +27,6 @@ hil_hosts_test(lan.example9-deadzone 120 separate_hosts.sh lan
   ${PROJECT_SOURCE_DIR}/scenarios/example9-deadzone.toml)
 hil_hosts_test(discovery_server.example9-deadzone 120 separate_hosts.sh discovery-server
   ${PROJECT_SOURCE_DIR}/scenarios/example9-deadzone.toml)
+# The same over lan with DDS Security on every process (docs/security.md).
+hil_hosts_test(lan_secure.example9-deadzone 150 separate_hosts.sh lan
+  ${PROJECT_SOURCE_DIR}/scenarios/example9-deadzone.toml secure)

@@ -9,9 +9,20 @@
 #                                                   server on a fifth host; no multicast, no peers
 # shellcheck source-path=SCRIPTDIR source=lib.sh
 source "$(dirname "$0")/lib.sh"
-profile=${1:?usage: separate_hosts.sh lan|discovery-server [SCENARIO]}
+#   separate_hosts.sh lan SCENARIO secure           lan, every process with DDS Security (a keystore
+#                                                   made by hil-keystore, docs/security.md)
+profile=${1:?usage: separate_hosts.sh lan|discovery-server [SCENARIO [secure]]}
 scenario=${2:-$SCENARIOS/example9-deadzone.toml}
 case "$profile" in lan | discovery-server) ;; *) fail "unknown profile '$profile'" ;; esac
+security=()
+if [ "${3:-}" = secure ]; then
+  "$HIL_BIN/hil-keystore" create "$WORK/keystore" >"$WORK/keystore.out" 2>&1 || fail "hil-keystore: $(cat "$WORK/keystore.out")"
+  for who in clock plant actuator controller recorder; do
+    "$HIL_BIN/hil-keystore" enclave "$WORK/keystore" "$who" >>"$WORK/keystore.out" 2>&1 ||
+      fail "hil-keystore enclave $who: $(tail -n 3 "$WORK/keystore.out")"
+  done
+  security=(--security "$WORK/keystore")
+fi
 
 nodes=(plant actuator controller)
 hosts=(clock "${nodes[@]}")
@@ -100,7 +111,7 @@ fi
 mkdir -p "$WORK/nodes"
 mapfile -t clock_flags < <(transport_flags clock | tr ' ' '\n')
 run_cmd=("$HIL_BIN/hil-run" "$scenario" --out "$WORK/run" --no-figures --quiet --domain "$domain"
-  --wait-timeout-s 20 "${clock_flags[@]}" --external plant --external actuator --external controller)
+  --wait-timeout-s 20 "${clock_flags[@]}" "${security[@]}" --external plant --external actuator --external controller)
 log "clock host: ${run_cmd[*]}"
 t0=$(now_ns)
 in_host clock launcher "${run_cmd[@]}"
@@ -113,7 +124,7 @@ declare -A node_pid=()
 for name in "${nodes[@]}"; do
   mapfile -t flags < <(transport_flags "$name" | tr ' ' '\n')
   cmd=("$HIL_BIN/hil-$name" --scenario "$WORK/run/scenario.toml" --domain "$domain" "${flags[@]}"
-    --log-file "$WORK/nodes/$name.log")
+    "${security[@]}" --log-file "$WORK/nodes/$name.log")
   log "$name host: ${cmd[*]}"
   in_host "$name" "$name" "${cmd[@]}"
   node_pid[$name]=$LAST_PID
@@ -210,4 +221,12 @@ fi
 # Nothing left in /dev/shm: the UDP-only profiles open no shared memory at all.
 left=$("$HIL_TEST_BIN/hil-shm-check" leftovers "$WORK/shm.before" --wait-s 3) ||
   fail "Fast DDS files in /dev/shm after the run: ${left//$'\n'/ }"
+if [ ${#security[@]} -gt 0 ]; then
+  grep -q "DDS Security (keystore $WORK/keystore)" "$WORK/run/clock.log" ||
+    fail "the clock did not run with DDS Security: $(head -n 3 "$WORK/run/clock.log")"
+  for name in "${nodes[@]}"; do
+    grep -q "DDS Security" "$WORK/nodes/$name.log" || fail "$name did not run with DDS Security"
+  done
+  profile="$profile, DDS Security"
+fi
 pass "$(basename "$scenario") across 4 hosts ($profile$([ "$profile" = discovery-server ] && echo ", server on a 5th host")): == hil-sim, $steps steps in $elapsed_ms ms"
