@@ -73,7 +73,7 @@ endforeach()
 foreach(case equals_sim unauthenticated permissions bad_files)
   hil_distributed_test(security.${case} 200 security.sh ${case})
 endforeach()
-foreach(victim plant controller)
+foreach(victim clock plant actuator controller)
   hil_distributed_test(security.kill_${victim} 120 kill.sh ${victim} secure)
 endforeach()
 if(TARGET hil-plant-cyclone)  # the plant on Cyclone DDS pins its writers too

@@ -2,8 +2,9 @@
 # DDS Security (docs/security.md): a keystore made by hil-keystore, every process with --security.
 #   security.sh equals_sim        a secure Example 9 run is hil-sim's byte for byte
 #   security.sh unauthenticated   a participant without an identity from the run's CA (hil-intruder
-#                                 --mode forge, no --security) never gets the run's configuration;
-#                                 the paused run, resumed, completes identical, nothing rejected
+#                                 --mode forge, no --security; then one with an identity from another
+#                                 CA) never gets the run's configuration; the paused run, resumed,
+#                                 completes identical, nothing rejected
 #   security.sh permissions       an identity with the plant's permissions (hil-keystore enclave
 #                                 --role plant) cannot create a writer of hil/actuator/command; it
 #                                 can create one of hil/plant/state (the check can fail)
@@ -55,6 +56,13 @@ case $mode in
     wait_exit "$LAST_PID" 30
     [ "$EXIT_STATUS" -eq 1 ] || fail "the unauthenticated intruder exit $EXIT_STATUS (1: no run configuration): $(tail -n 5 "$WORK/intruder.out")"
     grep -q "no run configuration" "$WORK/intruder.out" || fail "intruder: $(tail -n 5 "$WORK/intruder.out")"
+    # A valid identity from another CA (its own keystore) is not one of the run's either.
+    "$HIL_BIN/hil-keystore" create "$WORK/other" >/dev/null 2>&1 && "$HIL_BIN/hil-keystore" enclave "$WORK/other" intruder --role recorder >/dev/null 2>&1 ||
+      fail "could not make the other keystore"
+    start other "$HIL_TEST_BIN/hil-intruder" --domain "$DOMAIN" --security "$WORK/other" --mode claim --role plant --timeout-s 5
+    wait_exit "$LAST_PID" 30
+    [ "$EXIT_STATUS" -eq 1 ] && grep -q "no run configuration" "$WORK/other.out" ||
+      fail "the intruder with another CA's identity: exit $EXIT_STATUS: $(tail -n 5 "$WORK/other.out")"
     kill -USR2 "$launcher"
     wait_exit "$launcher" 60
     [ "$EXIT_STATUS" -eq 0 ] || fail "hil-run exit $EXIT_STATUS: $(tail -n 20 "$WORK/launcher.out")"
@@ -63,7 +71,7 @@ case $mode in
     [ "$rejected" -eq 0 ] || fail "$rejected samples reached the run's processes from outside: $(jq -c '.processes | map_values(.rejected_by_reason)' "$WORK/run/metrics.json")"
     check_no_orphans "$WORK/run/metrics.json"
     check_no_shm_leftovers
-    pass "an unauthenticated participant saw no run configuration in 5 s; the run completed identical, 0 samples reached it"
+    pass "a participant without an identity and one with another CA's saw no run configuration in 5 s each; the run completed identical, 0 samples reached it"
     ;;
   permissions)
     keystore clock "intruder --role plant"
