@@ -316,7 +316,16 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
   // transports (UDP multicast on every interface) or to XML profiles.
   fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
   qos.name(participant_name);
-  if (!transport.security_dir.empty()) add_security(qos, transport.security_dir, participant_name);
+  if (!transport.security_dir.empty()) {
+    if (transport.profile == kDiscoveryServerProfile) {
+      // Tried: secure clients never discovered each other through a secure Fast DDS 2.9.1
+      // discovery server (docs/security.md). Refused rather than a run that waits and times out.
+      throw SecurityError("--security with the discovery-server profile: not supported (secure "
+                          "clients do not discover each other through a Fast DDS 2.9.1 discovery "
+                          "server here; use --transport lan, docs/security.md)");
+    }
+    add_security(qos, transport.security_dir, participant_name);
+  }
   qos.transport().use_builtin_transports = false;
   qos.transport().user_transports.clear();
   auto& builtin = qos.wire_protocol().builtin;
