@@ -157,8 +157,10 @@ std::string governance_xml(const std::string& protection) {
          kDomains + R"(
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>)" + kind + R"(</discovery_protection_kind>
-      <liveliness_protection_kind>)" + kind + R"(</liveliness_protection_kind>
+      <discovery_protection_kind>)" +
+         kind + R"(</discovery_protection_kind>
+      <liveliness_protection_kind>)" +
+         kind + R"(</liveliness_protection_kind>
       <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
@@ -167,8 +169,10 @@ std::string governance_xml(const std::string& protection) {
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>)" + kind + R"(</metadata_protection_kind>
-          <data_protection_kind>)" + kind + R"(</data_protection_kind>
+          <metadata_protection_kind>)" +
+         kind + R"(</metadata_protection_kind>
+          <data_protection_kind>)" +
+         kind + R"(</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>
@@ -341,8 +345,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   auto* governance_cmd = app.add_subcommand("governance", "rewrite and sign the governance");
   governance_cmd->add_option("DIR", dir, "the keystore")->required();
-  governance_cmd
-      ->add_option("--protection", protection, "encrypt | none (docs/security.md)")
+  governance_cmd->add_option("--protection", protection, "encrypt | none (docs/security.md)")
       ->check(CLI::IsMember({"encrypt", "none"}))
       ->capture_default_str();
   auto* roles_cmd = app.add_subcommand("roles", "the permission table");

@@ -320,9 +320,10 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& transport,
     if (transport.profile == kDiscoveryServerProfile) {
       // Tried: secure clients never discovered each other through a secure Fast DDS 2.9.1
       // discovery server (docs/security.md). Refused rather than a run that waits and times out.
-      throw SecurityError("--security with the discovery-server profile: not supported (secure "
-                          "clients do not discover each other through a Fast DDS 2.9.1 discovery "
-                          "server here; use --transport lan, docs/security.md)");
+      throw SecurityError(
+          "--security with the discovery-server profile: not supported (secure "
+          "clients do not discover each other through a Fast DDS 2.9.1 discovery "
+          "server here; use --transport lan, docs/security.md)");
     }
     add_security(qos, transport.security_dir, participant_name);
   }

@@ -62,9 +62,10 @@ int main(int argc, char** argv) {
       // (libdds_security_auth and the rest): a secure run's participants would not authenticate
       // it, and it would take part unprotected. Refused rather than half-joined.
       throw CLI::ValidationError(
-          "--security", "Debian's Cyclone DDS 0.10.2 ships no DDS Security plugins: "
-                        "hil-plant-cyclone cannot join a secure run (use hil-plant, or a run "
-                        "without --security)");
+          "--security",
+          "Debian's Cyclone DDS 0.10.2 ships no DDS Security plugins: "
+          "hil-plant-cyclone cannot join a secure run (use hil-plant, or a run "
+          "without --security)");
     }
     if (transport == "lan") {
       if (interface_address.empty()) {
