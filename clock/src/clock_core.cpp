@@ -468,7 +468,7 @@ std::string ClockCore::describe_waiting_locked(bool& error, std::string& error_t
     const bool only_waiting = peer.seen_ns != 0 && peer.state == LifecyclePhase::kStarting &&
                               peer.message.rfind("waiting for ", 0) == 0;
     if (peer.seen_ns == 0) {
-      // The likeliest cause first (the status message that carries this is 255 characters).
+      // The likeliest cause first (the status message that carries this is at most 511 characters).
       missing.push_back(name + what + " (not seen on domain " +
                         std::to_string(settings_.domain_id) +
                         ": is it started, with this --domain and a transport that reaches "

@@ -267,7 +267,7 @@ bool StatusPublisher::update_state(hil::LifecycleState state, const std::string&
   std::lock_guard<std::mutex> lock(mutex_);
   if (status_.state() == state && status_.message().to_string() == message) return false;
   status_.state(state);
-  status_.message(message.substr(0, 255));
+  status_.message(message.substr(0, 511));  // ParticipantStatus.message is a string<512>
   return true;
 }
 

@@ -188,7 +188,7 @@ class Lifecycle {
  private:
   void set(hil::LifecycleState state, const std::string& message) {
     state_ = state;
-    message_ = message.substr(0, 255);  // ParticipantStatus.message is a string<256>
+    message_ = message.substr(0, 511);  // ParticipantStatus.message is a string<512>
     ++changes_;
     changed_.notify_all();  // the heartbeat thread publishes it at once
   }

@@ -292,7 +292,7 @@ class Plant {
   }
 
   void set_state(hil_LifecycleState state, const std::string& message = "") {
-    const std::string bounded = message.substr(0, 255);
+    const std::string bounded = message.substr(0, 511);  // ParticipantStatus.message: string<512>
     if (state == state_ && bounded == message_ && heartbeat_ > 0) return;
     state_ = state;
     message_ = bounded;
