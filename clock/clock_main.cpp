@@ -293,10 +293,8 @@ class ClockNode : public hil::clock::ClockTransport {
 
   // The acks rejected since the last summary, at most once a second (heartbeat thread).
   void log_rejections() {
-    const std::int64_t now = monotonic_ns();
-    if (now - last_rejection_summary_ns_ < 1'000'000'000) return;
-    last_rejection_summary_ns_ = now;
-    if (const std::string summary = core_->take_rejection_summary(now); !summary.empty()) {
+    if (const std::string summary = core_->take_rejection_summary(monotonic_ns());
+        !summary.empty()) {
       log_->warn("{}", summary);
     }
   }
@@ -331,7 +329,6 @@ class ClockNode : public hil::clock::ClockTransport {
   ProcessEnvironment environment_;
   const std::int64_t dt_ns_;
   std::uint64_t run_id_ = 0;
-  std::int64_t last_rejection_summary_ns_ = 0;  // heartbeat thread only
   std::unique_ptr<hdds::Participant> participant_;
   hdds::Writer<hil::RunConfig, hil::RunConfigPubSubType> config_writer_;
   hdds::Writer<hil::ClockTick, hil::ClockTickPubSubType> tick_writer_;

@@ -301,14 +301,6 @@ void StatusPublisher::loop() {
   }
 }
 
-namespace {
-
-RejectionLog::Writer writer_of(const dds::SampleInfo& info) {
-  return dds::writer_guid_bytes(info);
-}
-
-}  // namespace
-
 void fill_rejections(hil::ParticipantStatus& status, const RejectionLog& rejections) {
   const auto counts = rejections.by_reason();
   status.rejected_by_reason().clear();
@@ -363,7 +355,7 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
         if (who != names::kClock) return;
         // Once the run's clock is pinned (its configuration taken), only its heartbeat counts: a
         // status that says "clock" from another participant keeps nothing alive.
-        if (roles_.pinned(names::kClock) && !roles_.is_holder(names::kClock, prefix)) return;
+        if (!roles_.may_be(names::kClock, prefix)) return;
         clock_seen_ns_.store(now);
         if (status.run_id() != run_id_.load()) return;
         for (const auto& count : status.overruns_by_participant()) {
@@ -448,10 +440,7 @@ void NodeRuntime::check_clock_conflict() {
 }
 
 void NodeRuntime::log_rejections() {
-  const std::int64_t now = monotonic_ns();
-  if (now - last_rejection_summary_ns_ < 1'000'000'000) return;
-  last_rejection_summary_ns_ = now;
-  if (const std::string summary = rejections_.take_summary(now); !summary.empty()) {
+  if (const std::string summary = rejections_.take_summary(monotonic_ns()); !summary.empty()) {
     log_->warn("{}", summary);
   }
 }
@@ -666,11 +655,7 @@ bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) 
 
 bool NodeRuntime::from_role_holder(const std::string& role,
                                    const dds::SampleInfo& info) const noexcept {
-  try {
-    return !roles_.pinned(role) || roles_.is_holder(role, dds::writer_prefix(info));
-  } catch (...) {
-    return false;
-  }
+  return roles_.may_be(role, dds::writer_prefix(info));
 }
 
 void NodeRuntime::require_role(const char* role) {
@@ -685,8 +670,12 @@ const Scenario& NodeRuntime::accept_run_config() {
       std::chrono::milliseconds(static_cast<std::int64_t>(options_.config_timeout_s * 1000));
   hil::RunConfig config;
   bool have = false;
-  std::vector<std::pair<GuidPrefix, hil::RunConfig>> configs;
-  std::map<GuidPrefix, dds::SampleInfo> writers;
+  // The latest configuration of each writer (a few: the clock's, and any foreign one).
+  struct Offered {
+    hil::RunConfig config;
+    dds::SampleInfo info;
+  };
+  std::map<GuidPrefix, Offered> offered;
   auto next_notice = std::chrono::steady_clock::now() + std::chrono::seconds(2);
   while (!have) {
     if (Shutdown::requested())
@@ -713,16 +702,8 @@ const Scenario& NodeRuntime::accept_run_config() {
     dds::SampleInfo info;
     hil::RunConfig sample;
     while (config_reader_.take_next(sample, &info)) {
-      // Kept per writer (a few: the clock's, and any foreign one), judged below.
       const GuidPrefix prefix = dds::writer_prefix(info);
-      auto it = std::find_if(configs.begin(), configs.end(),
-                             [&](const auto& entry) { return entry.first == prefix; });
-      if (it != configs.end()) {
-        it->second = sample;
-      } else if (configs.size() < 8) {
-        configs.emplace_back(prefix, sample);
-      }
-      writers.emplace(prefix, info);
+      if (offered.count(prefix) != 0 || offered.size() < 8) offered[prefix] = {sample, info};
     }
     // Only the run's one clock configures it: a second clock on the domain is refused, naming
     // both, and a configuration from any other participant is foreign. The clock's status (every
@@ -734,18 +715,16 @@ const Scenario& NodeRuntime::accept_run_config() {
                                " (two runs on one domain id? give each run its own --domain)");
     }
     const auto clock = roles_.holder(names::kClock, 0, now_ns);
-    for (auto it = configs.begin(); it != configs.end();) {
-      if (clock && it->first == clock->prefix) {
-        config = it->second;
+    for (auto it = offered.begin(); clock && it != offered.end();) {
+      if (it->first == clock->prefix) {
+        config = it->second.config;
         have = true;
         ++it;
-      } else if (clock) {
-        reject(topics::kRunConfig, writers.at(it->first), RejectReason::kForeignWriter,
+      } else {
+        reject(topics::kRunConfig, it->second.info, RejectReason::kForeignWriter,
                "a run configuration from participant " + to_string(it->first) +
                    ", which is not the clock (" + clock->describe() + ")");
-        it = configs.erase(it);
-      } else {
-        ++it;
+        it = offered.erase(it);
       }
     }
     if (have && !roles_.pin(names::kClock, 0, now_ns)) have = false;
@@ -962,7 +941,7 @@ bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
 
 void NodeRuntime::reject(const char* topic, const dds::SampleInfo& info, RejectReason reason,
                          const std::function<std::string()>& why) noexcept {
-  if (!rejections_.count(topic, writer_of(info), reason)) return;
+  if (!rejections_.count(topic, dds::writer_guid_bytes(info), reason)) return;
   try {
     log_->warn(
         "rejected {} sample from writer {}: {} ({}; more of this kind are counted in the "

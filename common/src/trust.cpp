@@ -104,6 +104,12 @@ bool RoleBook::is_holder(const std::string& role, const GuidPrefix& prefix) cons
   return it != pinned_.end() && it->second.prefix == prefix;
 }
 
+bool RoleBook::may_be(const std::string& role, const GuidPrefix& prefix) const noexcept {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = pinned_.find(role);
+  return it == pinned_.end() || it->second.prefix == prefix;
+}
+
 std::optional<RoleClaim> RoleBook::pinned(const std::string& role) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = pinned_.find(role);
@@ -149,6 +155,7 @@ bool RejectionLog::count(const char* topic, const Writer& writer, RejectReason r
 
 std::string RejectionLog::take_summary(std::int64_t now_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (last_summary_ns_ != 0 && now_ns - last_summary_ns_ < kSummaryPeriodNs) return "";
   std::uint64_t total = 0;
   std::string parts;
   for (std::size_t i = 0; i < kRejectReasons; ++i) {

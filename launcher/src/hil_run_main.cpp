@@ -527,12 +527,29 @@ int main(int argc, char** argv) {
         steps.push_back({"enclave", keystore, who});
       }
       for (const auto& args : steps) {
-        std::string command = bin + "/hil-keystore";
-        for (const auto& a : args) command += " '" + a + "'";
-        command += " >>'" + run_dir + "/keystore.log' 2>&1";
-        if (std::system(command.c_str()) != 0) {  // NOLINT(cert-env33-c): our own tool, quoted
-          log->error("--security: hil-keystore {} failed (see {}/keystore.log)", args.front(),
-                     run_dir);
+        // The launcher's own way of starting a process (no shell: any path is passed as it is).
+        launcher::Child tool;
+        tool.name = "hil-keystore";
+        tool.argv = {bin + "/hil-keystore"};
+        tool.argv.insert(tool.argv.end(), args.begin(), args.end());
+        tool.console_path = run_dir + "/keystore.log";
+        try {
+          launcher::spawn(tool);
+        } catch (const std::exception& e) {
+          log->error("--security: {}", e.what());
+          return common::kExitFailure;
+        }
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+        while (!launcher::poll(tool) && std::chrono::steady_clock::now() < deadline) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        if (tool.running) {  // bounded: openssl takes milliseconds per step
+          launcher::signal_group(tool, SIGKILL);
+          while (!launcher::poll(tool)) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        if (tool.exit_status != 0) {
+          log->error("--security: hil-keystore {} {} (see {}/keystore.log)", args.front(),
+                     launcher::describe_exit(tool), run_dir);
           return common::kExitFailure;
         }
       }

@@ -103,6 +103,18 @@ TEST(RoleBook, PinnedHolderStaysWhateverComesLater) {
   EXPECT_EQ(book.pinned("plant")->prefix, prefix(1));
 }
 
+TEST(RoleBook, AnyoneMayBeARoleUntilItIsPinned) {
+  RoleBook book(kLost);
+  book.watch("clock");
+  EXPECT_TRUE(book.may_be("clock", prefix(1)));
+  EXPECT_TRUE(book.may_be("clock", prefix(2)));
+  book.observe("clock", prefix(1), 100, "h", 0, false, 0);
+  ASSERT_TRUE(book.pin("clock", 0, 1 * kMs));
+  EXPECT_TRUE(book.may_be("clock", prefix(1)));
+  EXPECT_FALSE(book.may_be("clock", prefix(2)));
+  EXPECT_TRUE(book.may_be("plant", prefix(2))) << "a role not pinned";
+}
+
 TEST(RoleBook, AFloodOfClaimantsIsBounded) {
   RoleBook book(kLost);
   book.watch("plant");
@@ -143,6 +155,16 @@ TEST(RejectionLog, SummaryCoversWhatCameSinceTheLastOne) {
   EXPECT_EQ(log.take_summary(3'000 * kMs), "");
   log.count("t", writer(1), RejectReason::kOtherRun);
   EXPECT_EQ(log.take_summary(5'500 * kMs), "1 sample rejected in the last 2.5 s: other_run 1");
+}
+
+TEST(RejectionLog, AtMostOneSummaryASecondTheRestCarriedOver) {
+  RejectionLog log;
+  log.count("t", writer(1), RejectReason::kStep);
+  EXPECT_EQ(log.take_summary(1'000 * kMs), "1 sample rejected: step 1");
+  log.count("t", writer(1), RejectReason::kStep);
+  EXPECT_EQ(log.take_summary(1'500 * kMs), "") << "half a second after the last summary";
+  log.count("t", writer(1), RejectReason::kStep);
+  EXPECT_EQ(log.take_summary(2'000 * kMs), "2 samples rejected in the last 1.0 s: step 2");
 }
 
 TEST(RejectionLog, ManyDistinctWritersAreCountedNotRemembered) {

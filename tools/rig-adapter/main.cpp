@@ -323,7 +323,11 @@ class PlantRig {
       }
       hil::RunConfig sample;
       hdds::SampleInfo info;
-      while (config_reader_.take_next(sample, &info)) pending_[hdds::writer_prefix(info)] = sample;
+      while (config_reader_.take_next(sample, &info)) {
+        const auto prefix = hdds::writer_prefix(info);
+        if (pending_.count(prefix) != 0 || pending_.size() < 8)
+          pending_[prefix] = sample;  // bounded
+      }
       if (const auto clock = roles_.holder(kClock, 0, monotonic_ns())) {
         const auto it = pending_.find(clock->prefix);
         if (it != pending_.end() && roles_.pin(kClock, 0, monotonic_ns())) {
@@ -528,7 +532,7 @@ class PlantRig {
                    s.state() == hil::STATE_FINISHED || s.state() == hil::STATE_ERROR,
                    monotonic_ns());
     if (s.participant().to_string() != kClock) return;
-    if (roles_.pinned(kClock) && !roles_.is_holder(kClock, hdds::writer_prefix(info))) return;
+    if (!roles_.may_be(kClock, hdds::writer_prefix(info))) return;
     clock_seen_ns_.store(monotonic_ns());
     const std::uint64_t run = run_id_.load();
     if (run != 0 && s.run_id() == run && s.state() == hil::STATE_RUNNING) {

@@ -22,10 +22,25 @@ namespace fdds = eprosima::fastdds::dds;
 using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
-void keep_until_exit(std::shared_ptr<void> listener) noexcept;
-}  // namespace
 
-namespace {
+// Listener objects are never freed before the process ends. Fast DDS 2.9.1 calls some of them
+// from its discovery threads (incompatible QoS, matching) without the endpoint's lock, so
+// set_listener(nullptr) and a deletion do not wait for a callback already in progress; a foreign
+// participant can trigger those callbacks at any moment. A detached listener is inert (its
+// endpoint pointer is null) and costs a few hundred bytes: it is kept here instead of freed.
+// Deliberately leaked (never destroyed, not even by static destruction at exit).
+void keep_until_exit(std::shared_ptr<void> listener) noexcept {
+  static auto* kept = new std::vector<std::shared_ptr<void>>();  // NOLINT: leaked on purpose
+  static std::mutex mutex;
+  try {
+    std::lock_guard<std::mutex> lock(mutex);
+    kept->push_back(std::move(listener));
+  } catch (...) {
+    // Out of memory: leak the object outright rather than free it under a running callback.
+    new std::shared_ptr<void>(std::move(listener));  // NOLINT
+  }
+}
+
 constexpr int kMaxDomainId = 232;  // the largest id whose RTPS ports stay below 65535
 
 // Fast DDS 2.9.1 deadlocks when several participants of one process deliver their *built-in*
@@ -117,23 +132,6 @@ namespace {
 std::atomic<bool> g_retire_on_destroy{false};
 std::atomic<bool> g_retired_any{false};
 
-// Listener objects are never freed before the process ends. Fast DDS 2.9.1 calls some of them
-// from its discovery threads (incompatible QoS, matching) without the endpoint's lock, so
-// set_listener(nullptr) and a deletion do not wait for a callback already in progress; a foreign
-// participant can trigger those callbacks at any moment. A detached listener is inert (its
-// endpoint pointer is null) and costs a few hundred bytes: it is kept here instead of freed.
-// Deliberately leaked (never destroyed, not even by static destruction at exit).
-void keep_until_exit(std::shared_ptr<void> listener) noexcept {
-  static auto* kept = new std::vector<std::shared_ptr<void>>();  // NOLINT: leaked on purpose
-  static std::mutex mutex;
-  try {
-    std::lock_guard<std::mutex> lock(mutex);
-    kept->push_back(std::move(listener));
-  } catch (...) {
-    // Out of memory: leak the object outright rather than free it under a running callback.
-    new std::shared_ptr<void>(std::move(listener));  // NOLINT
-  }
-}
 }  // namespace
 
 void retire_participants_on_destroy() {

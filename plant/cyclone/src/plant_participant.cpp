@@ -191,7 +191,7 @@ class Plant {
                      s.state == hil_STATE_FINISHED || s.state == hil_STATE_ERROR, monotonic_ns());
       if (std::strcmp(s.participant, kClock) != 0) return;
       // Once the run's clock is pinned, only its heartbeat counts (docs/topics.md).
-      if (roles_.pinned(kClock) && !roles_.is_holder(kClock, prefix)) return;
+      if (!roles_.may_be(kClock, prefix)) return;
       clock_seen_ns_ = monotonic_ns();
     });
     take_each<hil_ClockTick>(
@@ -247,11 +247,8 @@ class Plant {
     }
   }
 
-  void log_rejections() {
-    const std::int64_t now = monotonic_ns();
-    if (now - last_rejection_summary_ns_ < 1000000000LL) return;
-    last_rejection_summary_ns_ = now;
-    if (const std::string summary = rejections_.take_summary(now); !summary.empty()) {
+  void log_rejections() {  // at most once a second (RejectionLog::take_summary)
+    if (const std::string summary = rejections_.take_summary(monotonic_ns()); !summary.empty()) {
       log_->warn("{}", summary);
     }
   }
@@ -408,17 +405,22 @@ class Plant {
           config_reader_, [&](const hil_RunConfig& c, const dds_sample_info_t& info) {
             const auto writer = writer_of(config_reader_, info.publication_handle);
             if (!writer) return;
-            pending_configs_[prefix_of(*writer)] = copy_config(c);
+            const common::GuidPrefix prefix = prefix_of(*writer);
+            if (pending_configs_.count(prefix) != 0 || pending_configs_.size() < 8) {
+              pending_configs_[prefix] = {copy_config(c), *writer};
+            }
           });
       if (const auto clock = roles_.holder(kClock, 0, monotonic_ns())) {
         for (auto it = pending_configs_.begin(); it != pending_configs_.end();) {
           if (it->first == clock->prefix) {
-            config = it->second;
+            config = it->second.first;
             ++it;
           } else {
-            ++rejected_configs_;
-            log_->warn("rejected {} sample from participant {}: not the clock ({})", kRunConfig,
-                       common::to_string(it->first), clock->describe());
+            if (rejections_.count(kRunConfig, it->second.second,
+                                  common::RejectReason::kForeignWriter)) {
+              log_->warn("rejected {} sample from participant {}: not the clock ({})", kRunConfig,
+                         common::to_string(it->first), clock->describe());
+            }
             it = pending_configs_.erase(it);
           }
         }
@@ -646,9 +648,9 @@ class Plant {
       std::chrono::duration_cast<std::chrono::nanoseconds>(options_.peer_lost).count()};
   common::RejectionLog rejections_;
   std::map<dds_instance_handle_t, common::RejectionLog::Writer> writers_;
-  std::map<common::GuidPrefix, RunConfigCopy> pending_configs_;
-  std::uint64_t rejected_configs_ = 0;
-  std::int64_t last_rejection_summary_ns_ = 0;
+  // The latest configuration of each writer (a few) and its GUID, until the clock is known.
+  std::map<common::GuidPrefix, std::pair<RunConfigCopy, common::RejectionLog::Writer>>
+      pending_configs_;
   std::int64_t next_heartbeat_ns_ = 0;
   std::int64_t clock_seen_ns_ = 0;
 

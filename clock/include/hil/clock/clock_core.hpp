@@ -159,7 +159,8 @@ class ClockCore {
   std::uint64_t last_step() const { return last_step_.load(); }
   // Acks not used (another run, a step out of order, a writer not the participant it names).
   const common::RejectionLog& rejections() const { return rejections_; }
-  // The rejections since the last call, in words, or "" (the heartbeat logs it once a second).
+  // The rejections since the last summary, in words, or "" (at most one a second: the heartbeat
+  // calls it on every turn).
   std::string take_rejection_summary(std::int64_t now_ns) {
     return rejections_.take_summary(now_ns);
   }

@@ -360,7 +360,6 @@ class NodeRuntime {
   std::atomic<std::uint64_t> last_step_{0};
   std::atomic<std::uint64_t> latest_grant_{0};  // the highest TICK_STEP of this run (its grant)
   std::atomic<std::int64_t> clock_seen_ns_{0};  // monotonic ns of the clock's last heartbeat
-  std::int64_t last_rejection_summary_ns_ = 0;  // heartbeat thread only
 
   std::mutex end_mutex_;
   std::condition_variable end_changed_;

@@ -72,6 +72,9 @@ class RoleBook {
   // Whether `prefix` is the pinned holder of `role` (false for a role not pinned). Any thread.
   bool is_holder(const std::string& role, const GuidPrefix& prefix) const noexcept;
   std::optional<RoleClaim> pinned(const std::string& role) const;
+  // Whether a sample that names `role` may come from `prefix`: true unless the role is pinned to
+  // another participant (before the pin anyone may; a status is how a claim is made).
+  bool may_be(const std::string& role, const GuidPrefix& prefix) const noexcept;
 
   static constexpr std::size_t kMaxClaims = 8;
 
@@ -103,8 +106,10 @@ class RejectionLog {
   // Counts one rejected sample. True if it is the first of (topic, writer, reason): log it in
   // full. Distinct (topic, writer, reason) triples beyond kMaxKeys are counted, not logged.
   bool count(const char* topic, const Writer& writer, RejectReason reason) noexcept;
-  // The rejections since the last call, in words ("1234 samples rejected in the last 1.0 s:
-  // foreign_writer 1200, step 34"), or "" if none. Call at most about once a second.
+  // The rejections since the last summary, in words ("1234 samples rejected in the last 1.0 s:
+  // foreign_writer 1200, step 34"), or "" if none. At most one summary per kSummaryPeriodNs:
+  // a call before that returns "" and leaves the counts to the next one, so a heartbeat may call
+  // it on every turn.
   std::string take_summary(std::int64_t now_ns);
   std::uint64_t total() const { return total_.load(); }
   std::array<std::uint64_t, kRejectReasons> by_reason() const;
@@ -112,6 +117,7 @@ class RejectionLog {
   std::uint64_t foreign_writers() const { return foreign_writers_.load(); }
 
   static constexpr std::size_t kMaxKeys = 256;
+  static constexpr std::int64_t kSummaryPeriodNs = 1'000'000'000;
 
  private:
   std::array<std::atomic<std::uint64_t>, kRejectReasons> by_reason_{};
