@@ -3,13 +3,21 @@
 #                  what was rejected (trust.hpp) (no DDS)
 #   hil_scenario — scenario files: TOML -> plain structs with units, defaults and checked ranges (no DDS)
 #   hil_dds      — the one participant factory, transport profiles, QoS, typed publisher/subscriber
+#   hil_protocol — the step protocol without DDS: stamp checks, the input schedule, the watchdogs and
+#                  the ack rule (hil/common/protocol/), shared by every DDS binding (no DDS)
 #   hil_step     — header-only: t_k from integer ns and the link delay line (hil/common/step.hpp), shared
 #                  by hil-sim, the nodes, the recorder and the Cyclone plant (no DDS)
 add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp src/self_child.cpp
-                        src/trust.cpp)
+                        src/trust.cpp src/names.cpp)
 target_include_directories(hil_process PUBLIC include)
 target_link_libraries(hil_process PUBLIC CLI11::CLI11 spdlog::spdlog PRIVATE hil::warnings)
 add_library(hil::process ALIAS hil_process)
+
+add_library(hil_protocol STATIC src/protocol/stamp.cpp src/protocol/step_schedule.cpp
+                         src/protocol/watchdog.cpp)
+target_include_directories(hil_protocol PUBLIC include)
+target_link_libraries(hil_protocol PUBLIC hil_process PRIVATE hil::warnings)
+add_library(hil::protocol ALIAS hil_protocol)
 
 add_library(hil_step INTERFACE)
 target_include_directories(hil_step INTERFACE include)

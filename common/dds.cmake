@@ -14,7 +14,8 @@ add_library(hil::dds ALIAS hil_dds)
 
 # hil_node: the runtime every lockstep participant shares (docs/lockstep.md).
 add_library(hil_node STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/node.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/step_input.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/step_input.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/participant_host.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/mock_rig.cpp)
 target_include_directories(hil_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hil_node PUBLIC hil::dds hil::scenario PRIVATE hil::warnings)
+target_link_libraries(hil_node PUBLIC hil::dds hil::protocol hil::scenario PRIVATE hil::warnings)
 add_library(hil::node ALIAS hil_node)

@@ -17,23 +17,6 @@
 
 namespace hil::common {
 
-std::string names::check(const std::string& name) {
-  if (name.empty() || name.size() > 31) return "a participant name has 1 to 31 characters";
-  for (const char c : name) {
-    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '-' && c != '.') {
-      return "participant name '" + name + "': letters, digits, '_', '-' and '.' only";
-    }
-  }
-  return "";
-}
-
-const char* names::producer_of(const std::string& role) {
-  if (role == kPlant) return kActuator;
-  if (role == kActuator) return kController;
-  if (role == kController) return kPlant;
-  return "";
-}
-
 namespace {
 
 std::string host_name() {
@@ -328,8 +311,8 @@ NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
           status.compute(to_idl(compute_.stats()));
           status.state_to_delta(to_idl(state_to_delta_.stats()));
           status.input_age(to_idl(input_age_.stats()));
-          status.stale_inputs(stale_inputs_.load());
-          status.input_max_age_ns(input_max_age_ns_);
+          status.stale_inputs(input_watchdog_.stale_inputs());
+          status.input_max_age_ns(input_watchdog_.max_age_ns());
         }
       },
       [this] {
@@ -354,21 +337,16 @@ NodeRuntime::~NodeRuntime() {
 }
 
 void NodeRuntime::check_clock_alive() {
-  // The clock's heartbeat, once seen after the configuration was accepted (the wait for the peers
-  // included: that wait lasts as long as the clock's), must keep coming.
-  const std::int64_t seen = clock_seen_ns_.load();
   bool in_run;
   {
     std::lock_guard<std::mutex> lock(lifecycle_mutex_);
     in_run = lifecycle_.configured() && !lifecycle_.ended();
   }
-  if (!in_run || seen == 0 || ended_.load()) return;
-  const auto age = std::chrono::nanoseconds(monotonic_ns() - seen);
-  if (age > timing_.peer_lost) {
-    fail("lost the clock: no heartbeat for " +
-         std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(age).count()) +
-         " ms");
-  }
+  if (ended_.load()) return;
+  const std::string lost = protocol::clock_lost(
+      clock_seen_ns_.load(), monotonic_ns(),
+      std::chrono::duration_cast<std::chrono::nanoseconds>(timing_.peer_lost).count(), in_run);
+  if (!lost.empty()) fail(lost);
 }
 
 void NodeRuntime::check_clock_conflict() {
@@ -536,50 +514,32 @@ void NodeRuntime::wait_for_peers() {
 
 void NodeRuntime::watch_latest_input(const char* topic, const std::string& writer,
                                      double max_age_periods, double silence_s) {
-  watched_topic_ = topic;
-  watched_writer_ = writer;
-  input_max_age_ns_ =
-      static_cast<std::int64_t>(max_age_periods * static_cast<double>(run_config_.dt_ns()));
-  input_silence_ns_ = static_cast<std::int64_t>(silence_s * 1e9);
+  input_watchdog_.arm(
+      topic, writer,
+      static_cast<std::int64_t>(max_age_periods * static_cast<double>(run_config_.dt_ns())),
+      static_cast<std::int64_t>(silence_s * 1e9));
   log_->info("watchdog: {} from {}: stale beyond {} us, silence beyond {} ms fails the run", topic,
-             writer, input_max_age_ns_ / 1000, input_silence_ns_ / 1'000'000);
+             writer, input_watchdog_.max_age_ns() / 1000, input_watchdog_.silence_ns() / 1'000'000);
 }
 
 void NodeRuntime::latest_input_arrived(std::int64_t arrival_ns) {
-  input_arrival_ns_.store(arrival_ns);
+  input_watchdog_.arrived(arrival_ns);
 }
 
 void NodeRuntime::latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns) {
-  const std::int64_t age = now_ns - arrival_ns;
-  input_age_.add(age);
-  if (input_max_age_ns_ > 0 && age > input_max_age_ns_) {
-    const std::uint64_t stale = stale_inputs_.fetch_add(1) + 1;
-    // The first one goes out at once, not with the next heartbeat: a hard stale policy (the
-    // clock's) then aborts within a step or two.
-    if (stale == 1) status_->publish();
-    if (stale <= 3 || (stale & (stale - 1)) == 0) {  // the first few, then at powers of two
-      log_->warn("stale input: {} from {} was {} us old at use (limit {} us); {} stale step(s)",
-                 watched_topic_ != nullptr ? watched_topic_ : "input", watched_writer_, age / 1000,
-                 input_max_age_ns_ / 1000, stale);
-    }
-  }
+  const protocol::LatestInputWatchdog::Use use = input_watchdog_.used(arrival_ns, now_ns);
+  input_age_.add(use.age_ns);
+  if (use.publish_now) status_->publish();
+  if (use.log) log_->warn("{}", input_watchdog_.stale_message(use));
 }
 
 void NodeRuntime::check_latest_input() {
   // A rig that stops publishing (frozen, dead, unplugged) while the run goes on: the run fails
-  // within watchdog.rig_silence_s, naming it. Counted from tick 0 (or the resume), so a rig that
-  // never published is caught too; not while paused.
-  if (watched_topic_ == nullptr || input_silence_ns_ <= 0 || ended_.load()) return;
-  if (phase() != LifecyclePhase::kRunning) return;
-  const std::int64_t from = std::max(input_arrival_ns_.load(), input_watch_from_ns_.load());
-  if (from == 0) return;
-  const std::int64_t silent = monotonic_ns() - from;
-  if (silent > input_silence_ns_) {
-    fail("no new " + std::string(watched_topic_) + " sample from the " + watched_writer_ + " for " +
-         std::to_string(silent / 1'000'000) + " ms (watchdog.rig_silence_s " +
-         fmt::format("{:g}", static_cast<double>(input_silence_ns_) * 1e-9) + " s): the " +
-         watched_writer_ + " stopped or died");
-  }
+  // within watchdog.rig_silence_s, naming it (protocol::LatestInputWatchdog).
+  if (!input_watchdog_.armed() || ended_.load()) return;
+  const std::string silent =
+      input_watchdog_.silence(monotonic_ns(), phase() == LifecyclePhase::kRunning);
+  if (!silent.empty()) fail(silent);
 }
 
 bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) noexcept {
@@ -735,10 +695,10 @@ void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period
     while (!stop_free_running_.load() && !ended_.load() && !started()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
-    const std::int64_t t0 = monotonic_ns();
+    const protocol::PeriodClock clock{monotonic_ns(), dt_ns};
     std::uint64_t n = 0;
     while (!stop_free_running_.load() && !ended_.load()) {
-      const std::int64_t deadline = t0 + static_cast<std::int64_t>(n) * dt_ns;
+      const std::int64_t deadline = clock.deadline(n);
       timespec ts{static_cast<time_t>(deadline / 1'000'000'000),
                   static_cast<long>(deadline % 1'000'000'000)};
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
@@ -751,9 +711,9 @@ void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period
         compute_.add(end - start);
         last_step_.store(n);
         // Skip the deadlines already missed: n dt stays the rig's wall time since t0.
-        const auto next = static_cast<std::uint64_t>((end - t0) / dt_ns) + 1;
-        if (next > n + 1) rig_overruns_.fetch_add(next - n - 1);
-        n = std::max(n + 1, next);
+        const protocol::PeriodClock::Next next = clock.after(n, end);
+        if (next.missed > 0) rig_overruns_.fetch_add(next.missed);
+        n = next.n;
       } else {
         ++n;  // paused: the rig's clock goes on, nothing is computed
       }
@@ -764,21 +724,9 @@ void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period
 bool NodeRuntime::accept_rig_stamp(const hil::StepStamp& stamp, const char* topic,
                                    const dds::SampleInfo& info,
                                    std::optional<std::uint64_t> last_step) {
-  if (stamp.run_id() != run_id_.load()) {
-    reject(topic, info, RejectReason::kOtherRun, [&] {
-      return "run " + std::to_string(stamp.run_id()) + ", expected " +
-             std::to_string(run_id_.load());
-    });
-    return false;
-  }
-  if (last_step && stamp.step() <= *last_step) {
-    reject(topic, info, RejectReason::kStep, [&] {
-      return "step " + std::to_string(stamp.step()) + " is not newer than " +
-             std::to_string(*last_step);
-    });
-    return false;
-  }
-  return true;
+  return judge_stamp(protocol::check_rig_stamp({stamp.run_id(), stamp.step(), stamp.t_ns()},
+                                               run_id_.load(), last_step),
+                     topic, info);
 }
 
 void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick,
@@ -806,7 +754,7 @@ void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleIn
     case hil::TICK_STEP:
       note_granted(tick.stamp().step());
       if (tick.stamp().step() == 0 && apply(LifecycleEvent::kStarted).changed()) {
-        input_watch_from_ns_.store(monotonic_ns());
+        input_watchdog_.watch_from(monotonic_ns());
       }
       if (on_tick_) on_tick_(tick);
       break;
@@ -814,7 +762,7 @@ void NodeRuntime::on_tick_sample(const hil::ClockTick& tick, const dds::SampleIn
       apply(LifecycleEvent::kPaused);
       break;
     case hil::TICK_RESUME:
-      if (apply(LifecycleEvent::kResumed).changed()) input_watch_from_ns_.store(monotonic_ns());
+      if (apply(LifecycleEvent::kResumed).changed()) input_watchdog_.watch_from(monotonic_ns());
       break;
     case hil::TICK_STOP:
       if (tick.abort()) {
@@ -834,8 +782,8 @@ void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
   // participant is at least g - floor(W/2), so only the steps from there on are acked: the one the
   // grant waits for is among them whatever grant this node holds (it holds g' <= g, and k >=
   // g' - floor(W/2) includes k = g - floor(W/2)); a failed step is always reported.
-  const std::uint64_t half_window = run_config_.grant_window() / 2;
-  if (ok && half_window > 0 && !realtime() && step + half_window < latest_grant_.load()) return;
+  if (!protocol::ack_due(step, ok, run_config_.grant_window(), realtime(), latest_grant_.load()))
+    return;
   hil::StepAck a;
   a.stamp().run_id(run_id_.load());
   a.stamp().step(step);
@@ -849,38 +797,22 @@ void NodeRuntime::ack(std::uint64_t step, std::int64_t compute_ns, bool ok) {
 bool NodeRuntime::accept_stamp(const hil::StepStamp& stamp, const char* topic,
                                const dds::SampleInfo& info,
                                std::optional<std::uint64_t> expected_step) {
-  if (stamp.run_id() != run_id_.load()) {
-    reject(topic, info, RejectReason::kOtherRun, [&] {
-      return "run " + std::to_string(stamp.run_id()) + ", expected " +
-             std::to_string(run_id_.load());
-    });
-    return false;
+  return judge_stamp(
+      protocol::check_barrier_stamp({stamp.run_id(), stamp.step(), stamp.t_ns()}, run_id_.load(),
+                                    run_config_.dt_ns(), expected_step),
+      topic, info);
+}
+
+bool NodeRuntime::judge_stamp(const protocol::StampVerdict& verdict, const char* topic,
+                              const dds::SampleInfo& info) {
+  if (verdict.ok()) return true;
+  reject(topic, info, verdict.reason(), [&] { return verdict.why(); });
+  const char* role = topics::writer_role(topic);
+  if (verdict.writer_ahead() && realtime() && role != nullptr &&
+      roles_.is_holder(role, dds::writer_prefix(info)) && !ended_.load()) {
+    fail(protocol::lost_step_message(topic, verdict.expected(), verdict.got(), kRealtimeDataDepth));
   }
-  if (expected_step && stamp.step() != *expected_step) {
-    reject(topic, info, RejectReason::kStep, [&] {
-      return "step " + std::to_string(stamp.step()) + ", expected " +
-             std::to_string(*expected_step);
-    });
-    const char* role = topics::writer_role(topic);
-    if (realtime() && stamp.step() > *expected_step && role != nullptr &&
-        roles_.is_holder(role, dds::writer_prefix(info)) && !ended_.load()) {
-      // The topic's own writer is past the step this participant waits for: the writer's history
-      // (kRealtimeDataDepth samples) overflowed while this participant was behind, and the step
-      // is lost for good. Waiting would end only at the step timeout, rejecting every later
-      // sample; say what happened instead.
-      fail(std::string(topic) + " step " + std::to_string(*expected_step) +
-           " was lost: its writer is at step " + std::to_string(stamp.step()) + " (more than " +
-           std::to_string(kRealtimeDataDepth) +
-           " samples behind in real time: the writer's history dropped it)");
-    }
-    return false;
-  }
-  if (stamp.t_ns() != static_cast<std::int64_t>(stamp.step()) * run_config_.dt_ns()) {
-    reject(topic, info, RejectReason::kStep,
-           [&] { return "t_ns " + std::to_string(stamp.t_ns()) + " is not step x dt"; });
-    return false;
-  }
-  return true;
+  return false;
 }
 
 void NodeRuntime::reject(const char* topic, const dds::SampleInfo& info, RejectReason reason,

@@ -23,3 +23,4 @@ hil_add_gtest(NAME timing_test SOURCES timing_test.cpp LIBS hil::process LABELS 
 hil_add_gtest(NAME lifecycle_test SOURCES lifecycle_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)
 hil_add_gtest(NAME trust_test SOURCES trust_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)
 hil_add_gtest(NAME text_test SOURCES text_test.cpp LIBS hil::process hil::text LABELS unit TIMEOUT 30)
+hil_add_gtest(NAME protocol_test SOURCES protocol_test.cpp LIBS hil::protocol LABELS unit TIMEOUT 30)

@@ -28,6 +28,8 @@
 #include "hil/common/lifecycle.hpp"
 #include "hil/common/names.hpp"
 #include "hil/common/process.hpp"
+#include "hil/common/protocol/stamp.hpp"
+#include "hil/common/protocol/watchdog.hpp"
 #include "hil/common/scenario.hpp"
 #include "hil/common/timing.hpp"
 #include "hil/common/trust.hpp"
@@ -230,7 +232,7 @@ class NodeRuntime {
   // A step used the latest sample, which arrived at `arrival_ns`: its age is recorded (input_age)
   // and judged against the limit.
   void latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns);
-  std::uint64_t stale_inputs() const { return stale_inputs_.load(); }
+  std::uint64_t stale_inputs() const { return input_watchdog_.stale_inputs(); }
 
   // Who may write each topic (docs/topics.md, "Who may write what"): only the participant that
   // holds the topic's role in this run (the clock for ticks and the run configuration, the plant
@@ -272,6 +274,11 @@ class NodeRuntime {
   // newer than `last_step` (if any); t_ns is the rig's own (not checked against step x dt).
   bool accept_rig_stamp(const hil::StepStamp& stamp, const char* topic, const dds::SampleInfo& info,
                         std::optional<std::uint64_t> last_step);
+  // Counts and logs a stamp the protocol's checks refused (protocol::StampVerdict), and returns
+  // whether it was accepted. In real time a step behind the topic's own writer is lost for good
+  // (its history overflowed): the run fails saying so, instead of at the step timeout.
+  bool judge_stamp(const protocol::StampVerdict& verdict, const char* topic,
+                   const dds::SampleInfo& info);
   // Counts a rejected sample by reason and logs it, in full the first time for its (topic,
   // writer, reason), then in the once-a-second summary (RejectionLog): a flood of bad samples
   // costs a counter each, not a log line. `why` is built only for the line logged in full.
@@ -338,14 +345,7 @@ class NodeRuntime {
   Lifecycle lifecycle_;
 
   // The latest-sample input's watchdog (watch_latest_input).
-  const char* watched_topic_ = nullptr;
-  std::string watched_writer_;
-  std::int64_t input_max_age_ns_ = 0;
-  std::int64_t input_silence_ns_ = 0;
-  std::atomic<std::int64_t> input_arrival_ns_{0};  // the latest sample's arrival
-  std::atomic<std::int64_t> input_watch_from_ns_{
-      0};  // tick 0 or the resume: silence counts from here
-  std::atomic<std::uint64_t> stale_inputs_{0};
+  protocol::LatestInputWatchdog input_watchdog_;
 
   // Who holds which role (accept_writer, require_role), and what was rejected.
   RoleBook roles_;

@@ -16,36 +16,18 @@
 #include <string>
 
 #include "hil/common/node.hpp"
+#include "hil/common/protocol/step_schedule.hpp"
 
 namespace hil::common {
 
-// How a node steps in this run, from the run configuration (step_mode).
-enum class StepMode {
-  // In the barrier, the input's producer too: step k on the input stamped k. The input's arrival
-  // implies the grant (its producer computed step k only once granted), so no tick is read.
-  kOnInput,
-  // In the barrier, joining the grant: step k once a tick j >= k (TICK_STEP k grants every step up
-  // to k, docs/lockstep.md "The grant window") and the input stamped k are both here, either order.
-  kJoin,
-  // kJoin with a producer that steps on ticks ahead of this node (the plant when the actuator is a
-  // free-running rig): inputs of later steps are held, up to kStepQueueDepth steps ahead.
-  kQueueAhead,
-  // The producer is a free-running rig: on tick k, step k from the latest sample, whatever step
-  // it names (it must be newer than the last one used), its age recorded and watched.
-  kLatest,
-  // This node is the free-running rig: period n of its own wall clock (NodeRuntime::
-  // start_free_running) from the latest sample; no ticks, no acks.
-  kOwnClock,
-};
-const char* to_string(StepMode mode);
+// The schedule's modes and rules are the DDS-free protocol's
+// (hil/common/protocol/step_schedule.hpp).
+using protocol::kStepQueueDepth;
+using protocol::StepMode;
+using protocol::to_string;
 
-// Steps of a kQueueAhead input held at most ahead of the step being computed.
-inline constexpr std::uint64_t kStepQueueDepth = 64;
-
-// The mode of `self` (a role name) reading the samples of `producer`: free-running self first,
-// then a free-running producer; in the barrier, kOnInput unless the node joins the ticks, and
-// kQueueAhead if the producer's own producer (names::producer_of) is a free-running rig, which
-// makes the producer step on ticks, ahead of this node.
+// The mode of `self` (a role name) reading the samples of `producer` in the runtime's run
+// (protocol::step_mode with the run configuration's free-running rigs).
 StepMode step_mode(const NodeRuntime& runtime, const std::string& self, const std::string& producer,
                    bool joins_ticks);
 
@@ -98,17 +80,13 @@ template <class Sample, class PubSubType>
 class StepInput {
  public:
   using Spec = StepInputSpec<Sample>;
-  struct Latest {
-    Sample sample;
-    std::int64_t arrival_ns = 0;  // monotonic
-  };
+  using Latest = typename protocol::StepSchedule<Sample>::Latest;
 
   StepInput(NodeRuntime& runtime, Spec spec)
       : rt_(runtime),
         spec_(std::move(spec)),
-        mode_(step_mode(runtime, runtime.name(), spec_.producer, spec_.joins_ticks)),
-        steps_(runtime.scenario().steps()),
-        next_(mode_ == StepMode::kLatest ? spec_.first_latest_step : 0) {}
+        schedule_(settings(runtime, spec_)),
+        mode_(schedule_.mode()) {}
   StepInput(const StepInput&) = delete;
   StepInput& operator=(const StepInput&) = delete;
 
@@ -119,7 +97,7 @@ class StepInput {
     reader_ = rt_.participant().template make_reader<Sample, PubSubType>(
         spec_.topic, rt_.data_qos(),
         [this](const Sample& sample, const dds::SampleInfo& info) { on_sample(sample, info); });
-    const bool joins = joins_ticks();
+    const bool joins = protocol::joins_ticks(mode_);
     if (mode_ != StepMode::kOwnClock && (joins || spec_.on_tick)) {
       rt_.subscribe_ticks([this](const hil::ClockTick& tick) { on_tick(tick.stamp().step()); },
                           joins || spec_.every_tick);
@@ -134,7 +112,7 @@ class StepInput {
 
   StepMode mode() const { return mode_; }
   // The input is a free-running rig's latest sample, or this node is the rig.
-  bool latest_sample() const { return mode_ == StepMode::kLatest || mode_ == StepMode::kOwnClock; }
+  bool latest_sample() const { return protocol::latest_sample(mode_); }
   // Writers matched on the input topic (the node's peer check).
   std::size_t matched_writers() const { return reader_.matched_count(); }
 
@@ -142,62 +120,35 @@ class StepInput {
   // the lock, for a rig's own period.
   std::optional<Latest> latest() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!have_) return std::nullopt;
-    return Latest{latest_, arrival_ns_};
+    return schedule_.latest();
   }
   // Replaces the value of the latest sample without counting an arrival (its stamp order and age
   // stay): the plant rig holds the actuator's safe command.
   void hold_latest(const Sample& sample) {
     std::lock_guard<std::mutex> lock(mutex_);
-    latest_ = sample;
+    schedule_.hold_latest(sample);
   }
   // No step runs any more (the plant diverged and failed the run). Callable from update.
-  void stop() { stopped_.store(true); }
-  bool stopped() const { return stopped_.load(); }
+  void stop() { schedule_.stop(); }
+  bool stopped() const { return schedule_.stopped(); }
   // Runs f(next step) with no step running meanwhile (under the lock): the actuator's safe state.
   template <class F>
   void exclusive(F&& f) {
     std::lock_guard<std::mutex> lock(mutex_);
-    f(next_);
+    f(schedule_.next());
   }
 
  private:
-  bool joins_ticks() const {
-    return mode_ == StepMode::kJoin || mode_ == StepMode::kQueueAhead || mode_ == StepMode::kLatest;
-  }
-
-  std::optional<std::uint64_t> last_step() const {
-    return have_ ? std::optional<std::uint64_t>(last_step_) : std::nullopt;
-  }
-
-  // The stamp checks of the mode (NodeRuntime::accept_stamp / accept_rig_stamp log and count).
-  bool accept_stamp(const Sample& sample, const dds::SampleInfo& info) {
-    switch (mode_) {
-      case StepMode::kOnInput:
-      case StepMode::kJoin:
-        return rt_.accept_stamp(sample.stamp(), spec_.topic, info, next_);
-      case StepMode::kQueueAhead: {
-        if (!rt_.accept_stamp(sample.stamp(), spec_.topic, info, std::nullopt)) return false;
-        const std::uint64_t step = sample.stamp().step();
-        if (step < next_ || step >= next_ + kStepQueueDepth || queued_.count(step) != 0u) {
-          rt_.reject(spec_.topic, info, RejectReason::kStep, [&] {
-            return "step " + std::to_string(step) + " outside [" + std::to_string(next_) + ", " +
-                   std::to_string(next_ + kStepQueueDepth) + ") or repeated";
-          });
-          return false;
-        }
-        return true;
-      }
-      case StepMode::kLatest:
-        // The latest sample counts, whichever step it names (a rig stamps its own).
-        return rt_.accept_rig_stamp(sample.stamp(), spec_.topic, info, last_step());
-      case StepMode::kOwnClock:
-        if (spec_.own_clock_barrier_stamps && !rt_.free_running(spec_.producer)) {
-          return rt_.accept_stamp(sample.stamp(), spec_.topic, info, std::nullopt);
-        }
-        return rt_.accept_rig_stamp(sample.stamp(), spec_.topic, info, last_step());
-    }
-    return false;
+  static protocol::ScheduleSettings settings(const NodeRuntime& runtime, const Spec& spec) {
+    protocol::ScheduleSettings s;
+    s.mode = step_mode(runtime, runtime.name(), spec.producer, spec.joins_ticks);
+    s.run_id = runtime.run_id();
+    s.dt_ns = runtime.run_config().dt_ns();
+    s.steps = runtime.scenario().steps();
+    s.first_latest_step = spec.first_latest_step;
+    s.producer_stamps_barrier =
+        spec.own_clock_barrier_stamps && !runtime.free_running(spec.producer);
+    return s;
   }
 
   void on_sample(const Sample& sample, const dds::SampleInfo& info) {
@@ -205,81 +156,39 @@ class StepInput {
     if (!rt_.accept_writer(spec_.topic, info)) return;
     if (spec_.not_a_step && spec_.not_a_step(sample, info)) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!accept_stamp(sample, info)) return;
+    const protocol::Stamp stamp{sample.stamp().run_id(), sample.stamp().step(),
+                                sample.stamp().t_ns()};
+    if (!rt_.judge_stamp(schedule_.check(stamp), spec_.topic, info)) return;
     if (spec_.invalid) {
       if (const std::string why = spec_.invalid(sample); !why.empty()) {
         rt_.reject(spec_.topic, info, RejectReason::kValue, why);
         return;
       }
     }
-    switch (mode_) {
-      case StepMode::kOnInput:
-        if (!stopped_.load()) {
-          const std::uint64_t k = next_++;
-          spec_.update(k, sample);
-        }
-        return;
-      case StepMode::kJoin:
-        held_ = sample;
-        have_ = true;
-        break;
-      case StepMode::kQueueAhead:
-        queued_[sample.stamp().step()] = sample;
-        break;
-      case StepMode::kLatest:
-      case StepMode::kOwnClock:
-        latest_ = sample;
-        last_step_ = sample.stamp().step();
-        arrival_ns_ = monotonic_ns();
-        rt_.latest_input_arrived(arrival_ns_);
-        have_ = true;
-        if (mode_ == StepMode::kOwnClock) return;  // the rig's own clock steps it
-        break;
+    std::int64_t arrival_ns = 0;
+    if (latest_sample()) {
+      arrival_ns = monotonic_ns();
+      rt_.latest_input_arrived(arrival_ns);
     }
+    schedule_.accept(sample, stamp.step, arrival_ns);
     run_ready();
   }
 
   void on_tick(std::uint64_t tick) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (spec_.on_tick) spec_.on_tick(tick);
-    if (!joins_ticks()) return;
-    if (!have_tick_ || tick > tick_) tick_ = tick;
-    have_tick_ = true;
+    if (!protocol::joins_ticks(mode_)) return;
+    schedule_.tick(tick);
     run_ready();
   }
 
-  // Every step the schedule allows now, in order (under the lock). Idempotent: every change that
-  // can allow a step (a tick, an input) calls it.
+  // Every step the schedule allows now, in order (under the lock). A latest sample's age is
+  // recorded and judged as it is used.
   void run_ready() {
-    switch (mode_) {
-      case StepMode::kJoin:
-        if (!stopped_.load() && have_ && have_tick_ && tick_ >= next_) {
-          have_ = false;
-          const std::uint64_t k = next_++;
-          spec_.update(k, held_);
-        }
-        return;
-      case StepMode::kQueueAhead:
-        while (!stopped_.load() && have_tick_ && tick_ >= next_ && !queued_.empty() &&
-               queued_.begin()->first == next_) {
-          held_ = queued_.begin()->second;
-          queued_.erase(queued_.begin());
-          const std::uint64_t k = next_++;
-          spec_.update(k, held_);
-        }
-        return;
-      case StepMode::kLatest:
-        // Behind the ticks (an overrun, or no sample yet): each missed step still runs, in order.
-        while (!stopped_.load() && have_ && have_tick_ && tick_ >= next_ && next_ < steps_) {
-          rt_.latest_input_used(arrival_ns_, monotonic_ns());
-          const std::uint64_t k = next_++;
-          spec_.update(k, latest_);
-        }
-        return;
-      case StepMode::kOnInput:
-      case StepMode::kOwnClock:
-        return;
-    }
+    schedule_.run_ready([this](std::uint64_t k, const Sample& input, std::int64_t arrival_ns) {
+      if (mode_ == StepMode::kLatest) rt_.latest_input_used(arrival_ns, monotonic_ns());
+      spec_.update(k, input);
+    });
   }
 
   // A rig's period n: the copy of the input under the lock, the step outside it.
@@ -288,7 +197,7 @@ class StepInput {
       spec_.own_period(n);
       return;
     }
-    if (stopped_.load()) return;
+    if (stopped()) return;
     const auto input = latest();
     if (!input) return;  // nothing received yet: nothing to compute from
     rt_.latest_input_used(input->arrival_ns, monotonic_ns());
@@ -297,21 +206,10 @@ class StepInput {
 
   NodeRuntime& rt_;
   const Spec spec_;
+  protocol::StepSchedule<Sample> schedule_;  // under mutex_
   const StepMode mode_;
-  const std::uint64_t steps_;
   dds::Reader<Sample, PubSubType> reader_;
-  std::atomic<bool> stopped_{false};
-
   mutable std::mutex mutex_;
-  std::uint64_t next_;  // the next step to compute
-  std::uint64_t tick_ = 0;
-  bool have_tick_ = false;
-  bool have_ = false;  // held_ (kJoin) or latest_ (kLatest, kOwnClock) holds a sample
-  Sample held_;        // kJoin: the input of step next_; kQueueAhead: the one being used
-  std::map<std::uint64_t, Sample> queued_;  // kQueueAhead
-  Sample latest_;                           // kLatest, kOwnClock
-  std::uint64_t last_step_ = 0;
-  std::int64_t arrival_ns_ = 0;
 };
 
 }  // namespace hil::common
