@@ -1,96 +1,36 @@
 // hil-controller: the control law (controller core) as a participant of a distributed run
-// (docs/lockstep.md, docs/realtime.md). Its step k: u_k from PlantState k, publishes
-// ActuatorCommand k, Reference k and ControllerDiagnostics k, then acks k. When step k runs is the
-// shared schedule's (StepInput, docs/lockstep.md "The node interface"): with both tick k and
-// PlantState k in the barrier; on tick k from the latest state with a free-running plant; holding
-// later states with a free-running actuator; on its own clock when it is the rig. The core's guard
-// keeps every command finite.
+// (docs/lockstep.md, docs/realtime.md). Its step k: u_k from PlantState k, out as ActuatorCommand
+// k, Reference k and ControllerDiagnostics k. When a step runs (with the grant in the barrier, on
+// tick k from a free-running plant's latest state, holding later states with a free-running
+// actuator, on its own clock as a rig), the stamps and the acks are the participant host's
+// (hil/common/participant_host.hpp). The core's guard keeps every command finite.
 #include <cmath>
 
-#include "hil/ActuatorCommand.h"
-#include "hil/ActuatorCommandPubSubTypes.h"
-#include "hil/ControllerDiagnostics.h"
-#include "hil/ControllerDiagnosticsPubSubTypes.h"
-#include "hil/PlantState.h"
-#include "hil/PlantStatePubSubTypes.h"
-#include "hil/Reference.h"
-#include "hil/ReferencePubSubTypes.h"
-#include "hil/common/node.hpp"
-#include "hil/common/step.hpp"
-#include "hil/common/step_input.hpp"
+#include "hil/common/participant_host.hpp"
 
 namespace {
 
 using namespace hil::common;
-namespace hdds = hil::common::dds;
 
-class ControllerNode {
+class Controller final : public FeedthroughParticipant<hil::PlantState, hil::ActuatorCommand,
+                                                       hil::Reference, hil::ControllerDiagnostics> {
  public:
-  ControllerNode(NodeRuntime& runtime, const Scenario& scenario)
-      : rt_(runtime),
-        controller_(make_controller(scenario)),
+  explicit Controller(const Scenario& scenario)
+      : controller_(make_controller(scenario)),
         reference_(scenario.reference),
         dt_ns_(scenario.dt_ns()),
-        dt_s_(static_cast<double>(dt_ns_) * 1e-9),
-        input_(runtime, input_spec(scenario)),
-        rig_(input_.mode() == StepMode::kOwnClock) {
-    auto& p = rt_.participant();
-    command_writer_ = p.make_writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType>(
-        topics::kActuatorCommand, rt_.data_qos());
-    reference_writer_ =
-        p.make_writer<hil::Reference, hil::ReferencePubSubType>(topics::kReference, rt_.data_qos());
-    diagnostics_writer_ =
-        p.make_writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>(
-            topics::kDiagnostics, rt_.data_qos());
-    input_.start();
-    bool recorder = false;
-    for (const auto& name : rt_.run_config().required()) {
-      if (name.to_string() == names::kRecorder) recorder = true;
-    }
-    // The actuator reads the commands; the recorder reads the diagnostics (they carry u and
-    // gamma_d). Reliable readers only: a best-effort observer (hil-monitor)
-    // matching first must not make this node READY before a consumer of the run is matched.
-    rt_.set_peer_check([this, recorder]() -> std::string {
-      std::string missing;
-      auto add = [&](const std::string& what) { missing += (missing.empty() ? "" : ", ") + what; };
-      if (command_writer_.matched_reliable_count() < 1)
-        add(std::string("actuator reading ") + topics::kActuatorCommand);
-      if (input_.matched_writers() < 1) add(std::string("plant writing ") + topics::kPlantState);
-      if (recorder && diagnostics_writer_.matched_reliable_count() < 1)
-        add(std::string("recorder reading ") + topics::kDiagnostics);
-      return missing;
-    });
-  }
+        dt_s_(static_cast<double>(dt_ns_) * 1e-9) {}
 
- private:
-  // The input: PlantState, joined with the grant (the controller is the first of the step's chain).
-  StepInputSpec<hil::PlantState> input_spec(const Scenario& scenario) {
-    StepInputSpec<hil::PlantState> spec;
-    spec.topic = topics::kPlantState;
-    spec.producer = names::kPlant;
-    spec.joins_ticks = true;
-    spec.max_age_periods = scenario.watchdog.state_max_age_periods;
-    spec.silence_s = scenario.watchdog.rig_silence_s;
-    spec.invalid = [](const hil::PlantState& state) -> std::string {
-      for (const double v : {state.gamma_rad(), state.theta_rad(), state.q_radps()}) {
-        if (!std::isfinite(v) || std::fabs(v) > kMaxAngleRad) {
-          return "non-finite or out-of-range state value " + std::to_string(v);
-        }
+  std::string invalid(const hil::PlantState& state) const override {
+    for (const double v : {state.gamma_rad(), state.theta_rad(), state.q_radps()}) {
+      if (!std::isfinite(v) || std::fabs(v) > kMaxAngleRad) {
+        return "non-finite or out-of-range state value " + std::to_string(v);
       }
-      return "";
-    };
-    spec.update = [this](std::uint64_t k, const hil::PlantState& state) {
-      compute(k, state, monotonic_ns());
-    };
-    return spec;
+    }
+    return "";
   }
 
-  // u_k from `state`, stamped step k (t_k = k dt); publishes command, reference and diagnostics.
-  void compute(std::uint64_t k, const hil::PlantState& state, std::int64_t start) {
-    hil::StepStamp stamp;
-    stamp.run_id(rt_.run_id());
-    stamp.step(k);
-    stamp.t_ns(static_cast<std::int64_t>(k) * dt_ns_);
+  Outputs step(std::uint64_t k, const hil::PlantState& state) override {
     const double t_s = step_time_s(k, dt_ns_);
     hil::controller::Measurement m{};
     m.t_s = t_s;
@@ -101,21 +41,13 @@ class ControllerNode {
     const double u = controller_->step(m, dt_s_);
     const hil::controller::Diagnostics& d = controller_->diagnostics();
 
-    hil::ActuatorCommand command;
-    command.stamp(stamp);
+    Outputs out;
+    auto& [command, reference, diag] = out;
     command.u_rad(u);
     command.guard_flags(d.guard_flags);
-    command_writer_.write(command);
-
-    hil::Reference reference;
-    reference.stamp(stamp);
     reference.gamma_d_rad(m.reference.gamma_d_rad);
     reference.gamma_d_dot_radps(m.reference.gamma_d_dot_radps);
     reference.gamma_d_ddot_radps2(m.reference.gamma_d_ddot_radps2);
-    reference_writer_.write(reference);
-
-    hil::ControllerDiagnostics diag;
-    diag.stamp(stamp);
     diag.gamma_d_rad(m.reference.gamma_d_rad);
     diag.e1_rad(d.e1_rad);
     diag.e2_rad(d.e2_rad);
@@ -137,33 +69,22 @@ class ControllerNode {
     diag.u_unguarded_rad(d.u_unguarded_rad);
     diag.u_rad(d.u_rad);
     diag.guard_flags(d.guard_flags);
-    const std::int64_t compute_ns = monotonic_ns() - start;
-    diag.compute_ns(compute_ns);
-    diagnostics_writer_.write(diag);
-    if (!rig_) rt_.ack(k, compute_ns);
+    return out;
   }
 
+ private:
   static constexpr double kMaxAngleRad = 3.14159265358979323846 / 2.0;
 
-  NodeRuntime& rt_;
   std::unique_ptr<hil::controller::Controller> controller_;
   const hil::controller::ReferenceParams reference_;
   const std::int64_t dt_ns_;
   const double dt_s_;
-  hdds::Writer<hil::ActuatorCommand, hil::ActuatorCommandPubSubType> command_writer_;
-  hdds::Writer<hil::Reference, hil::ReferencePubSubType> reference_writer_;
-  hdds::Writer<hil::ControllerDiagnostics, hil::ControllerDiagnosticsPubSubType>
-      diagnostics_writer_;
-  StepInput<hil::PlantState, hil::PlantStatePubSubType> input_;
-  const bool rig_;  // this controller is free-running: its samples are its own periods, no acks
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  return run_node_main(
-      argc, argv, names::kController, "hil-controller: the control law as a lockstep participant",
-      [](NodeRuntime& rt, const Scenario& scenario) {
-        return std::shared_ptr<void>(std::make_shared<ControllerNode>(rt, scenario));
-      });
+  return run_participant_main<Controller>(
+      argc, argv, "hil-controller: the control law as a lockstep participant",
+      [](const Scenario& scenario) { return std::make_unique<Controller>(scenario); });
 }
