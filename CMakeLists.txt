@@ -39,24 +39,23 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # the keystore's checks (docs/security.md); Fast DDS's plugins use it too
 
-# Pure cores first (no DDS), then the contract, the shared plumbing, then the nodes and tools.
+# The layers, bottom up (docs/architecture.md): the pure cores (no DDS), the contract, the bottom
+# plumbing (common/), the scenario's assembly of the cores, the run folder and the recorder, the
+# runners, then the participant programs and the tools above them.
 add_subdirectory(plant)
 add_subdirectory(actuator)
 add_subdirectory(controller)
+add_subdirectory(clock)  # hil_clock_core, the clock's logic (no DDS); hil-clock is in participants/
 add_subdirectory(idl)
 add_subdirectory(common)
+add_subdirectory(scenario)  # hil_scenario: scenario files -> the cores (no DDS)
 add_subdirectory(sim)
 add_subdirectory(campaign)  # campaign files, dispersions, the confidence bound (docs/campaigns.md)
-# The thin nodes around the cores, and the clock master (they need the plumbing above).
-add_subdirectory(plant/node)
-add_subdirectory(plant/cyclone)  # hil-plant-cyclone on Cyclone DDS (HIL_WITH_CYCLONE, default ON)
-add_subdirectory(actuator/node)
-add_subdirectory(controller/node)
-add_subdirectory(clock)
-add_subdirectory(recorder)  # hil_recorder: the run folder from the per-step topics (hil-run, hil-monitor)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/launcher/CMakeLists.txt)
-  add_subdirectory(launcher)
-endif()
+# The participant programs (hil-plant, hil-plant-cyclone, hil-actuator, hil-controller, hil-clock)
+# and their framework hil_node.
+add_subdirectory(participants)
+add_subdirectory(recorder)  # hil_record (run folder, no DDS) and hil_recorder (the distributed run's)
+add_subdirectory(launcher)
 add_subdirectory(tools)
 add_subdirectory(monitor)
 

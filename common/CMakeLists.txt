@@ -1,10 +1,15 @@
-# The shared plumbing, written once and used by every process:
+# The bottom plumbing, written once and used by every process. It includes and links nothing above
+# it (no core, no scenario, no recorder, no participant framework: scripts/check-deps.py):
 #   hil_process  — command-line conventions, named loggers, clean shutdown, who holds which role and
 #                  what was rejected (trust.hpp) (no DDS)
-#   hil_scenario — scenario files: TOML -> plain structs with units, defaults and checked ranges (no DDS)
 #   hil_dds      — the one participant factory, transport profiles, QoS, typed publisher/subscriber
 #   hil_step     — header-only: t_k from integer ns and the link delay line (hil/common/step.hpp), shared
 #                  by hil-sim, the nodes, the recorder and the Cyclone plant (no DDS)
+#   hil_text     — header-only text helpers (hil/common/text.hpp: XML/HTML escaping), shared by the
+#                  monitor's report and the Cyclone plant's configuration
+# The topic and participant names are in hil/common/names.hpp. The scenario (hil_scenario) is in
+# scenario/, the run folder (hil_record) in recorder/, the node runtime (hil_node) in
+# participants/framework/.
 add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp src/self_child.cpp
                         src/trust.cpp)
 target_include_directories(hil_process PUBLIC include)
@@ -16,8 +21,9 @@ target_include_directories(hil_step INTERFACE include)
 target_compile_features(hil_step INTERFACE cxx_std_17)
 add_library(hil::step ALIAS hil_step)
 
-foreach(part scenario dds)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
-    include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
-  endif()
-endforeach()
+add_library(hil_text INTERFACE)
+target_include_directories(hil_text INTERFACE include)
+target_compile_features(hil_text INTERFACE cxx_std_17)
+add_library(hil::text ALIAS hil_text)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)

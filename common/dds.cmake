@@ -12,9 +12,3 @@ target_link_libraries(hil_dds PUBLIC hil::idl hil::process fastrtps Threads::Thr
   PRIVATE OpenSSL::Crypto hil::warnings)
 add_library(hil::dds ALIAS hil_dds)
 
-# hil_node: the runtime every lockstep participant shares (docs/lockstep.md).
-add_library(hil_node STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/node.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/step_input.cpp)
-target_include_directories(hil_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hil_node PUBLIC hil::dds hil::scenario PRIVATE hil::warnings)
-add_library(hil::node ALIAS hil_node)

@@ -7,7 +7,7 @@ add_library(hil_monitor_report STATIC
 target_include_directories(hil_monitor_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hil_monitor_report
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus hil::text hil::step hil::warnings)  # hil::step: record_fields.hpp
+  PRIVATE tomlplusplus::tomlplusplus hil::text hil::record_fields hil::warnings)
 add_library(hil::monitor_report ALIAS hil_monitor_report)
 
 target_link_libraries(hil-monitor PRIVATE hil::monitor_report hil::record)

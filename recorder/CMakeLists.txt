@@ -1,3 +1,17 @@
+# hil_record: the run folder (time series, metrics, figures), shared by hil-sim and the distributed
+# run (no DDS). hil_record_fields: the table of recorded quantities (hil/recorder/record_fields.hpp,
+# header-only: the standard library and the topic names), for code that reads the columns.
+add_library(hil_record_fields INTERFACE)
+target_include_directories(hil_record_fields INTERFACE include)
+target_link_libraries(hil_record_fields INTERFACE hil::step)  # hil/common/names.hpp: the topics
+add_library(hil::record_fields ALIAS hil_record_fields)
+
+add_library(hil_record STATIC src/run_record.cpp)
+target_include_directories(hil_record PUBLIC include)
+target_link_libraries(hil_record PUBLIC hil::record_fields hil::scenario nlohmann_json::nlohmann_json
+  PRIVATE hil::warnings)
+add_library(hil::record ALIAS hil_record)
+
 # hil_recorder: the recorder of a distributed run (participant "recorder" in the lockstep barrier):
 # per-step samples → StepRecord rows exactly as hil-sim assembles them → timeseries.csv and the
 # metrics; every participant's status. Used by hil-run (in the barrier) and hil-monitor record (in
@@ -10,5 +24,5 @@ add_library(hil::recorder ALIAS hil_recorder)
 # hil-record-fields: the table of recorded quantities as JSON (monitor/web/record_fields.json), for
 # the dashboard and the MCAP check, which are not C++.
 add_executable(hil-record-fields src/record_fields_json.cpp)
-target_link_libraries(hil-record-fields PRIVATE hil::step nlohmann_json::nlohmann_json
+target_link_libraries(hil-record-fields PRIVATE hil::record_fields nlohmann_json::nlohmann_json
                                                 hil::warnings)

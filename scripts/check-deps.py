@@ -7,22 +7,27 @@
   check-deps.py --self-test build fake trees, one clean and one per kind of violation, and check
                             that the clean one passes and each broken one fails naming its culprit
 
-Three kinds of rule (docs/architecture.md "Dependency rules"):
+Four kinds of rule (docs/architecture.md "Dependency rules"):
   include  the pure cores (plant/, actuator/, controller/ src and include) use the standard library,
            Eigen and each other's headers only: no DDS, no generated types, no spdlog, no I/O, no
            wall clock, no threads. The DDS-free libraries (the clock and campaign cores, common/
-           except hil_dds and hil_node, sim/, the report) never reach a Fast DDS or Cyclone header,
-           also through the repository's own headers (followed transitively). The Cyclone plant
-           never reaches a Fast DDS header.
-  node     a node (plant/node, actuator/node, controller/node, clock/clock_main.cpp, the Cyclone
-           plant) never includes another node's files, nor builds them.
+           except hil_dds, scenario/, the run folder hil_record, sim/, the report) never reach a
+           Fast DDS or Cyclone header, also through the repository's own headers (followed
+           transitively). The Cyclone plant never reaches a Fast DDS header.
+  layer    common/ is the bottom plumbing: no file under common/ includes a repository header from
+           outside common/ (a core's, the scenario's, the recorder's, the node framework's...), and
+           no common/ target links a target defined outside common/ (but the IDL contract).
+  node     a participant program (participants/plant, participants/actuator,
+           participants/controller, participants/clock, participants/plant-cyclone) never includes
+           another's files, nor builds them.
   link     target_link_libraries of every CMakeLists.txt and *.cmake against the allow-list below:
            a core links only Eigen and other cores; a DDS-free library's link closure holds no Fast
            DDS or Cyclone target; the Cyclone plant's holds no Fast DDS target and not the
-           in-process runner; a node links only the plumbing of common/ (and the clock its core);
-           only hil-sim, the campaign, benchmarks and tests link the in-process runner; only the
-           launcher, hil-rig-check and tests link a launcher library; the recorder links neither a
-           launcher nor a monitor library.
+           in-process runner; a node links only the plumbing of common/ and the node framework
+           (participants/framework; the clock also its core); only hil-sim, the campaign,
+           benchmarks and tests link the in-process runner; only the launcher, hil-rig-check and
+           tests link a launcher library; the recorder links neither a launcher nor a monitor
+           library.
 
 Standard library only (no packages): runs with any python3 >= 3.8.
 """
@@ -60,7 +65,9 @@ vector
 # Libraries that must never reach DDS (link closure and include closure), by the folder whose
 # CMake file defines them. None means every target defined there; a set names the ones that must.
 DDS_FREE = {
-    "common": None,  # except the two DDS libraries below
+    "common": None,  # except the DDS library below
+    "scenario": None,
+    "recorder": {"hil_record", "hil_record_fields", "hil-record-fields"},
     "clock": {"hil_clock_core"},
     "campaign": None,
     "sim": None,
@@ -68,7 +75,7 @@ DDS_FREE = {
                 "hil_monitor_schemas", "hil_monitor_serve"},
     "tools": {"hil-plant-replay", "hil-keystore"},
 }
-DDS_LIBRARIES_IN_COMMON = {"hil_dds", "hil_node"}
+DDS_LIBRARIES_IN_COMMON = {"hil_dds"}
 # The clock core logs through a spdlog logger handed to it (no sinks, no files): its only
 # permitted spdlog headers. The campaign core uses none.
 SPDLOG_ALLOWED = {"hil_clock_core": ("spdlog/logger.h", "spdlog/fmt/")}
@@ -76,21 +83,29 @@ NO_SPDLOG = {"hil_campaign_core"}
 
 FAST_DDS_TARGETS = {"fastrtps", "fastcdr", "fastdds", "hil_idl", "hil_dds", "hil_node"}
 CYCLONE_TARGETS = {"CycloneDDS::ddsc", "hil_cyclone_idl", "hil_cyclone"}
-CYCLONE_DIR = "plant/cyclone"
+CYCLONE_DIR = "participants/plant-cyclone"
 CYCLONE_FORBIDDEN = FAST_DDS_TARGETS | {"hil_sim"}
 
-# The nodes: name -> the paths that are that node's own. A node's executable is the target its
-# folder's CMake file defines (the clock: hil-clock in clock/).
+# The bottom plumbing: its files include only its own headers of the repository, its targets link
+# only its own targets and these folders' (the IDL contract, the warning flags).
+COMMON_DIR = "common"
+COMMON_MAY_LINK_DIRS = ["common", "idl", "cmake"]
+# The node framework (hil_node): what a participant program links besides common/.
+FRAMEWORK_DIR = "participants/framework"
+
+# The participant programs: name -> the paths that are that program's own. A node's executable is
+# the target its folder's CMake file defines.
 NODES = {
-    "plant node": ["plant/node"],
-    "actuator node": ["actuator/node"],
-    "controller node": ["controller/node"],
-    "clock main": ["clock/clock_main.cpp"],
-    "Cyclone plant": ["plant/cyclone"],
+    "plant node": ["participants/plant"],
+    "actuator node": ["participants/actuator"],
+    "controller node": ["participants/controller"],
+    "clock main": ["participants/clock/clock_main.cpp"],
+    "Cyclone plant": ["participants/plant-cyclone"],
 }
 NODE_TARGETS = {"hil-plant": "plant node", "hil-actuator": "actuator node",
                 "hil-controller": "controller node", "hil-clock": "clock main"}
-# A Fast DDS node links the plumbing of common/ only; the clock also its core.
+# A Fast DDS node links the plumbing of common/ and the node framework only; the clock also its
+# core.
 NODE_EXTRA_LINKS = {"hil-clock": {"hil_clock_core"}, "*": {"hil_warnings"}}
 
 # Who may link what (by the folder that defines the linking target; "tests" covers tests/*).
@@ -442,6 +457,27 @@ def check(root):
         if under(t.dir, CYCLONE_DIR) and t.kind != "unknown":
             check_closure(t, {"fastdds"})
 
+    # layer: common/ is the bottom plumbing. Its files include no repository header from outside it
+    # (followed by checking every file of common/), its targets link none defined outside it.
+    common_files = (source_files(root, COMMON_DIR)
+                    if os.path.isdir(os.path.join(root, COMMON_DIR)) else [])
+    for f in common_files:
+        for line, kind, header in includes_of(os.path.join(root, f)):
+            r = resolve(root, incdirs, f, header)
+            if r and not under(r, COMMON_DIR):
+                v.append("[layer] %s:%d: includes %s%s%s (%s): common/ is the bottom plumbing and "
+                         "includes no header from above it"
+                         % (f, line, kind, header, ">" if kind == "<" else '"', r))
+    for t in sorted(targets.values(), key=lambda t: t.name):
+        if t.kind == "unknown" or not under(t.dir, COMMON_DIR):
+            continue
+        for item, where in t.links:
+            owner = targets.get(item)
+            if (owner and owner.kind != "unknown"
+                    and not any(under(owner.dir, d) for d in COMMON_MAY_LINK_DIRS)):
+                v.append("[layer] %s (%s) links %s (defined in %s): common/ is the bottom plumbing "
+                         "and links nothing above it" % (t.name, where, item, owner.cmake_file))
+
     # node: a node never includes, nor builds, another node's files.
     for node, paths in NODES.items():
         others = [(n, p) for n, ps in NODES.items() if n != node for p in ps]
@@ -464,7 +500,8 @@ def check(root):
                                  % (tname, t.cmake_file, s, other))
 
     # link: the allow-list.
-    common_libs = {t.name for t in targets.values() if t.dir == "common" and t.kind != "unknown"}
+    common_libs = {t.name for t in targets.values() if t.kind != "unknown"
+                   and (under(t.dir, COMMON_DIR) or under(t.dir, FRAMEWORK_DIR))}
     for t in sorted(targets.values(), key=lambda t: t.name):
         direct = [(item, where) for item, where in t.links]
         if t.name in core_names:
@@ -477,8 +514,9 @@ def check(root):
             for item, where in direct:
                 if item not in allowed:
                     v.append("[link] %s (%s) links %s: a node links only the plumbing of "
-                             "common/%s" % (t.name, where, item,
-                                            " and its core" if t.name == "hil-clock" else ""))
+                             "common/ and the node framework%s"
+                             % (t.name, where, item,
+                                " and its core" if t.name == "hil-clock" else ""))
         for item, where in direct:
             owner = targets.get(item)
             if item == "hil_sim" and not any(under(t.dir, d) for d in MAY_LINK["hil_sim"]):
@@ -548,38 +586,54 @@ FAKE_TREE = {
     "common/dds.cmake":
         "add_library(hil_dds STATIC src/dds/participant.cpp)\n"
         "target_link_libraries(hil_dds PUBLIC hil::idl hil::process fastrtps)\n"
-        "add_library(hil::dds ALIAS hil_dds)\n"
-        "add_library(hil_node STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/node.cpp)\n"
-        "target_link_libraries(hil_node PUBLIC hil::dds)\n"
-        "add_library(hil::node ALIAS hil_node)\n",
+        "add_library(hil::dds ALIAS hil_dds)\n",
     "common/include/hil/common/process.hpp": "#include <spdlog/logger.h>\n",
-    "common/include/hil/common/node.hpp": '#include "hil/ClockTick.h"\n'
-                                          '#include <fastdds/dds/topic/Topic.hpp>\n',
     "common/src/process.cpp": '#include "hil/common/process.hpp"\n',
-    "common/src/node.cpp": '#include "hil/common/node.hpp"\n',
     "common/src/dds/participant.cpp": "#include <fastdds/dds/domain/DomainParticipant.hpp>\n",
+    "idl/CMakeLists.txt": "add_library(hil_idl STATIC generated.cpp)\n"
+                          "target_link_libraries(hil_idl PUBLIC fastrtps)\n"
+                          "add_library(hil::idl ALIAS hil_idl)\n",
+    "scenario/CMakeLists.txt": "add_library(hil_scenario STATIC src/scenario_load.cpp)\n"
+                               "target_include_directories(hil_scenario PUBLIC include)\n"
+                               "target_link_libraries(hil_scenario PUBLIC hil::plant_core"
+                               " hil::actuator_core hil::controller_core)\n"
+                               "add_library(hil::scenario ALIAS hil_scenario)\n",
+    "scenario/include/hil/scenario/scenario.hpp": '#include "hil/plant/plant.hpp"\n'
+                                                  '#include "hil/actuator/chain.hpp"\n',
+    "scenario/src/scenario_load.cpp": '#include "hil/scenario/scenario.hpp"\n',
+    "participants/framework/CMakeLists.txt":
+        "add_library(hil_node STATIC src/node.cpp)\n"
+        "target_link_libraries(hil_node PUBLIC hil::dds hil::scenario)\n"
+        "add_library(hil::node ALIAS hil_node)\n",
+    "participants/framework/include/hil/framework/node.hpp":
+        '#include "hil/ClockTick.h"\n#include <fastdds/dds/topic/Topic.hpp>\n'
+        '#include "hil/scenario/scenario.hpp"\n',
+    "participants/framework/src/node.cpp": '#include "hil/framework/node.hpp"\n',
     "clock/CMakeLists.txt": "add_library(hil_clock_core STATIC src/clock_core.cpp)\n"
                             "target_link_libraries(hil_clock_core PUBLIC hil::process)\n"
-                            "add_library(hil::clock_core ALIAS hil_clock_core)\n"
-                            "add_executable(hil-clock clock_main.cpp)\n"
-                            "target_link_libraries(hil-clock PRIVATE hil::clock_core hil::node)\n",
+                            "add_library(hil::clock_core ALIAS hil_clock_core)\n",
     "clock/src/clock_core.cpp": '#include "hil/common/process.hpp"\n#include <spdlog/fmt/fmt.h>\n',
-    "clock/clock_main.cpp": '#include "hil/common/node.hpp"\n',
-    "plant/node/CMakeLists.txt": "add_executable(hil-plant plant_node.cpp)\n"
-                                 "target_link_libraries(hil-plant PRIVATE hil::node)\n",
-    "plant/node/plant_node.cpp": '#include "hil/common/node.hpp"\n',
-    "plant/node/plant_helpers.hpp": "#include <cmath>\n",
-    "actuator/node/CMakeLists.txt": "add_executable(hil-actuator actuator_node.cpp)\n"
-                                    "target_link_libraries(hil-actuator PRIVATE hil::node)\n",
-    "actuator/node/actuator_node.cpp": '#include "hil/common/node.hpp"\n',
-    "controller/node/CMakeLists.txt": "add_executable(hil-controller controller_node.cpp)\n"
-                                      "target_link_libraries(hil-controller PRIVATE hil::node)\n",
-    "controller/node/controller_node.cpp": '#include "hil/common/node.hpp"\n',
-    "plant/cyclone/CMakeLists.txt":
+    "participants/clock/CMakeLists.txt":
+        "add_executable(hil-clock clock_main.cpp)\n"
+        "target_link_libraries(hil-clock PRIVATE hil::clock_core hil::node)\n",
+    "participants/clock/clock_main.cpp": '#include "hil/framework/node.hpp"\n',
+    "participants/plant/CMakeLists.txt": "add_executable(hil-plant plant_node.cpp)\n"
+                                         "target_link_libraries(hil-plant PRIVATE hil::node)\n",
+    "participants/plant/plant_node.cpp": '#include "hil/framework/node.hpp"\n',
+    "participants/plant/plant_helpers.hpp": "#include <cmath>\n",
+    "participants/actuator/CMakeLists.txt":
+        "add_executable(hil-actuator actuator_node.cpp)\n"
+        "target_link_libraries(hil-actuator PRIVATE hil::node)\n",
+    "participants/actuator/actuator_node.cpp": '#include "hil/framework/node.hpp"\n',
+    "participants/controller/CMakeLists.txt":
+        "add_executable(hil-controller controller_node.cpp)\n"
+        "target_link_libraries(hil-controller PRIVATE hil::node)\n",
+    "participants/controller/controller_node.cpp": '#include "hil/framework/node.hpp"\n',
+    "participants/plant-cyclone/CMakeLists.txt":
         "add_library(hil_cyclone STATIC src/support.cpp)\n"
         "target_link_libraries(hil_cyclone PUBLIC CycloneDDS::ddsc hil::plant_core hil::process)\n"
         "add_library(hil::cyclone ALIAS hil_cyclone)\n",
-    "plant/cyclone/src/support.cpp": "#include <dds/dds.h>\n",
+    "participants/plant-cyclone/src/support.cpp": "#include <dds/dds.h>\n",
     "sim/CMakeLists.txt": "add_library(hil_sim STATIC src/runner.cpp)\n"
                           "target_link_libraries(hil_sim PUBLIC hil::plant_core)\n"
                           "add_library(hil::sim ALIAS hil_sim)\n",
@@ -587,9 +641,17 @@ FAKE_TREE = {
     "campaign/CMakeLists.txt": "add_library(hil_campaign_core STATIC src/campaign.cpp)\n"
                                "target_link_libraries(hil_campaign_core PUBLIC hil::sim)\n",
     "campaign/src/campaign.cpp": "#include <fstream>\n",
-    "recorder/CMakeLists.txt": "add_library(hil_recorder STATIC src/recorder.cpp)\n"
-                               "target_link_libraries(hil_recorder PUBLIC hil::node)\n"
+    "recorder/CMakeLists.txt": "add_library(hil_record STATIC src/run_record.cpp)\n"
+                               "target_include_directories(hil_record PUBLIC include)\n"
+                               "target_link_libraries(hil_record PUBLIC hil::scenario)\n"
+                               "add_library(hil::record ALIAS hil_record)\n"
+                               "add_library(hil_recorder STATIC src/recorder.cpp)\n"
+                               "target_link_libraries(hil_recorder PUBLIC hil::node hil::record)\n"
                                "add_library(hil::recorder ALIAS hil_recorder)\n",
+    "recorder/include/hil/recorder/run_record.hpp": '#include "hil/scenario/scenario.hpp"\n',
+    "recorder/src/run_record.cpp": '#include "hil/recorder/run_record.hpp"\n',
+    "recorder/src/recorder.cpp": '#include "hil/framework/node.hpp"\n'
+                                 '#include "hil/recorder/run_record.hpp"\n',
     "launcher/CMakeLists.txt": "add_library(hil_launcher STATIC src/supervisor.cpp)\n"
                                "target_link_libraries(hil_launcher PUBLIC hil::node)\n"
                                "add_library(hil::launcher ALIAS hil_launcher)\n"
@@ -614,17 +676,39 @@ VIOLATIONS = [
     ("a core includes the plumbing", "plant/src/plant.cpp", '#include "hil/common/process.hpp"\n',
      ["plant/src/plant.cpp:3", "hil/common/process.hpp"]),
     ("the clock core reaches DDS through a header", "clock/src/clock_core.cpp",
-     '#include "hil/common/node.hpp"\n', ["hil_clock_core", "hil/ClockTick.h"]),
+     '#include "hil/framework/node.hpp"\n', ["hil_clock_core", "hil/ClockTick.h"]),
     ("the clock core sets up logging sinks", "clock/src/clock_core.cpp",
      "#include <spdlog/sinks/basic_file_sink.h>\n", ["hil_clock_core", "basic_file_sink"]),
-    ("the Cyclone plant includes Fast DDS", "plant/cyclone/src/support.cpp",
-     "#include <fastdds/dds/topic/Topic.hpp>\n", ["plant/cyclone/src/support.cpp:2", "hil_cyclone"]),
-    ("a node includes another node", "actuator/node/actuator_node.cpp",
-     '#include "../../plant/node/plant_helpers.hpp"\n',
-     ["actuator/node/actuator_node.cpp:2", "plant/node/plant_helpers.hpp"]),
-    ("a node builds another node's file", "controller/node/CMakeLists.txt",
-     "target_sources(hil-controller PRIVATE ../../actuator/node/actuator_node.cpp)\n",
-     ["hil-controller", "actuator/node/actuator_node.cpp"]),
+    ("the Cyclone plant includes Fast DDS", "participants/plant-cyclone/src/support.cpp",
+     "#include <fastdds/dds/topic/Topic.hpp>\n",
+     ["participants/plant-cyclone/src/support.cpp:2", "hil_cyclone"]),
+    ("common includes a core header", "common/src/process.cpp", '#include "hil/plant/plant.hpp"\n',
+     ["[layer] common/src/process.cpp:2", "plant/include/hil/plant/plant.hpp"]),
+    ("common includes the scenario", "common/include/hil/common/process.hpp",
+     '#include "hil/scenario/scenario.hpp"\n',
+     ["[layer] common/include/hil/common/process.hpp:2",
+      "scenario/include/hil/scenario/scenario.hpp"]),
+    ("common includes the run record", "common/src/dds/participant.cpp",
+     '#include "hil/recorder/run_record.hpp"\n',
+     ["[layer] common/src/dds/participant.cpp:2", "recorder/include/hil/recorder/run_record.hpp"]),
+    ("common includes the node framework", "common/src/process.cpp",
+     '#include "hil/framework/node.hpp"\n',
+     ["[layer] common/src/process.cpp:2", "participants/framework/include/hil/framework/node.hpp"]),
+    ("common links the scenario", "common/CMakeLists.txt",
+     "target_link_libraries(hil_process PUBLIC hil::scenario)\n",
+     ["[layer] hil_process", "hil_scenario", "scenario/CMakeLists.txt"]),
+    ("the scenario reaches DDS through a link", "scenario/CMakeLists.txt",
+     "target_link_libraries(hil_scenario PRIVATE hil::node)\n", ["hil_scenario", "hil_node"]),
+    ("the run record reaches DDS through a header", "recorder/src/run_record.cpp",
+     '#include "hil/framework/node.hpp"\n', ["recorder/src/run_record.cpp:2", "hil_record"]),
+    ("a node links the scenario", "participants/plant/CMakeLists.txt",
+     "target_link_libraries(hil-plant PRIVATE hil::scenario)\n", ["hil-plant", "hil_scenario"]),
+    ("a node includes another node", "participants/actuator/actuator_node.cpp",
+     '#include "../plant/plant_helpers.hpp"\n',
+     ["participants/actuator/actuator_node.cpp:2", "participants/plant/plant_helpers.hpp"]),
+    ("a node builds another node's file", "participants/controller/CMakeLists.txt",
+     "target_sources(hil-controller PRIVATE ../actuator/actuator_node.cpp)\n",
+     ["hil-controller", "participants/actuator/actuator_node.cpp"]),
     ("a core links spdlog", "plant/CMakeLists.txt",
      "target_link_libraries(hil_plant_core PRIVATE spdlog::spdlog)\n",
      ["hil_plant_core", "spdlog::spdlog"]),
@@ -633,16 +717,16 @@ VIOLATIONS = [
      ["hil_controller_core", "hil_process"]),
     ("hil_process links Fast DDS", "common/CMakeLists.txt",
      "target_link_libraries(hil_process PRIVATE fastrtps)\n", ["hil_process", "fastrtps"]),
-    ("the Cyclone plant links hil::dds", "plant/cyclone/CMakeLists.txt",
+    ("the Cyclone plant links hil::dds", "participants/plant-cyclone/CMakeLists.txt",
      "target_link_libraries(hil_cyclone PRIVATE hil::dds)\n", ["hil_cyclone", "hil_dds"]),
-    ("the Cyclone plant links the in-process runner", "plant/cyclone/CMakeLists.txt",
+    ("the Cyclone plant links the in-process runner", "participants/plant-cyclone/CMakeLists.txt",
      "target_link_libraries(hil_cyclone PRIVATE hil::sim)\n", ["hil_cyclone", "hil_sim"]),
     ("the in-process runner links DDS", "sim/CMakeLists.txt",
      "target_link_libraries(hil_sim PRIVATE hil::node)\n", ["hil_sim", "hil_node"]),
     ("the campaign core reaches DDS through a link", "campaign/CMakeLists.txt",
      "target_link_libraries(hil_campaign_core PRIVATE hil::recorder)\n",
      ["hil_campaign_core", "hil_recorder -> hil_node"]),
-    ("a node links the in-process runner", "plant/node/CMakeLists.txt",
+    ("a node links the in-process runner", "participants/plant/CMakeLists.txt",
      "target_link_libraries(hil-plant PRIVATE hil::sim)\n", ["hil-plant", "hil_sim"]),
     ("hil-monitor links the launcher", "monitor/CMakeLists.txt",
      "target_link_libraries(hil-monitor PRIVATE hil::launcher)\n", ["hil-monitor", "hil_launcher"]),

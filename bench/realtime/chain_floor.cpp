@@ -41,10 +41,10 @@
 #include "hil/ClockTick.h"
 #include "hil/ClockTickPubSubTypes.h"
 #include "hil/common/dds/all.hpp"
-#include "hil/common/node.hpp"
 #include "hil/common/process.hpp"
 #include "hil/common/self_child.hpp"
 #include "hil/common/timing.hpp"
+#include "hil/framework/node.hpp"
 
 namespace {
 
@@ -162,9 +162,9 @@ std::vector<std::string> relay_arguments(const Options& options, const std::stri
   return args;
 }
 
-// The clock's ticker settings (clock/clock_main.cpp, run_ticker), on the calling thread: 1 ns
-// timer slack, and with --rt-priority SCHED_FIFO and mlockall. A refusal is reported, not fatal,
-// as the clock does.
+// The clock's ticker settings (participants/clock/clock_main.cpp, run_ticker), on the calling
+// thread: 1 ns timer slack, and with --rt-priority SCHED_FIFO and mlockall. A refusal is reported,
+// not fatal, as the clock does.
 void configure_ticker_thread(const Options& options, const std::shared_ptr<spdlog::logger>& log) {
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (options.rt_priority <= 0) return;

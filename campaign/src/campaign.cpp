@@ -12,7 +12,7 @@
 #include <toml++/toml.h>
 
 #include "hil/campaign/bound.hpp"
-#include "hil/common/run_record.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace hil::campaign {
 

@@ -20,7 +20,7 @@
 #include "hil/campaign/results.hpp"
 #include "hil/campaign/runner.hpp"
 #include "hil/common/process.hpp"
-#include "hil/common/run_record.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "hil/campaign/bound.hpp"
-#include "hil/common/run_record.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace hil::campaign {
 

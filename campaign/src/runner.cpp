@@ -21,8 +21,8 @@
 #include <thread>
 
 #include "hil/common/process.hpp"
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "hil/sim/in_process_runner.hpp"
 
 extern char** environ;

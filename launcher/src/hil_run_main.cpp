@@ -20,10 +20,8 @@
 #include <spdlog/spdlog.h>
 
 #include "hil/common/dds/domain.hpp"
-#include "hil/common/node.hpp"
 #include "hil/common/process.hpp"
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/launcher/dashboard.hpp"
 #include "hil/launcher/keystore.hpp"
 #include "hil/launcher/outcome.hpp"
@@ -33,6 +31,8 @@
 #include "hil/launcher/summary.hpp"
 #include "hil/launcher/supervisor.hpp"
 #include "hil/recorder/recorder.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 
 #ifndef HIL_DEFAULT_SCENARIO
 #define HIL_DEFAULT_SCENARIO "scenarios/example9-deadzone.toml"

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hil::launcher {
 

@@ -2,7 +2,7 @@
 
 #include <spdlog/fmt/fmt.h>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hil::monitor {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <array>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/monitor/observer.hpp"
 
 namespace hil::monitor {

@@ -42,12 +42,12 @@
 #include "hil/ReferencePubSubTypes.h"
 #include "hil/RunConfigPubSubTypes.h"
 #include "hil/StepAckPubSubTypes.h"
-#include "hil/common/node.hpp"
-#include "hil/common/run_record.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/monitor/commands.hpp"
 #include "hil/monitor/mcap_writer.hpp"
 #include "hil/monitor/record_schemas.hpp"
 #include "hil/recorder/recorder.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace hil::monitor {
 namespace {

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "hil/common/process.hpp"
-#include "hil/common/run_record.hpp"
 #include "hil/monitor/commands.hpp"
 #include "hil/monitor/report.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace hil::monitor {
 namespace {

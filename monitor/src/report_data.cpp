@@ -12,7 +12,7 @@
 
 #include <toml++/toml.h>
 
-#include "hil/common/record_fields.hpp"
+#include "hil/recorder/record_fields.hpp"
 
 namespace hil::monitor::report {
 namespace {

@@ -29,7 +29,7 @@
 
 #include "hil/common/dds/participant.hpp"
 #include "hil/common/dds/transport.hpp"
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/monitor/commands.hpp"
 #include "hil/monitor/format.hpp"
 #include "hil/monitor/loop_metrics.hpp"

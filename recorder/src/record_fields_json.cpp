@@ -1,21 +1,22 @@
-// hil-record-fields: writes the table of recorded quantities (hil/common/record_fields.hpp) as JSON
-// on stdout, for the code that cannot include a C++ header: the dashboard and the independent MCAP
-// check (tests/monitor/mcap-check/check.js). The output is kept in monitor/web/record_fields.json;
-// the test recorder.fields_json fails when that file and the table differ. Regenerate with
+// hil-record-fields: writes the table of recorded quantities (hil/recorder/record_fields.hpp) as
+// JSON on stdout, for the code that cannot include a C++ header: the dashboard and the independent
+// MCAP check (tests/monitor/mcap-check/check.js). The output is kept in
+// monitor/web/record_fields.json; the test recorder.fields_json fails when that file and the table
+// differ. Regenerate with
 //   hil-record-fields > monitor/web/record_fields.json
 #include <cstdio>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
 
-#include "hil/common/record_fields.hpp"
+#include "hil/recorder/record_fields.hpp"
 
 int main() {
   using hil::common::kRecordFields;
   nlohmann::ordered_json out;
   out["about"] =
       "The columns of timeseries.csv, in order, and where the recorder takes each (generated "
-      "from common/include/hil/common/record_fields.hpp by hil-record-fields: do not edit)";
+      "from recorder/include/hil/recorder/record_fields.hpp by hil-record-fields: do not edit)";
   out["header"] = hil::common::kTimeseriesHeader;
   nlohmann::ordered_json columns = nlohmann::ordered_json::array();
   for (const auto& f : kRecordFields) {

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "hil/common/record_fields.hpp"
 #include "hil/common/step.hpp"
+#include "hil/recorder/record_fields.hpp"
 
 namespace hil::recorder {
 namespace {

@@ -7,8 +7,8 @@
 #include <spdlog/spdlog.h>
 
 #include "hil/common/process.hpp"
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "hil/sim/in_process_runner.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 #include "hil/sim/in_process_runner.hpp"
 
-#include "hil/common/record_fields.hpp"
 #include "hil/common/step.hpp"
+#include "hil/recorder/record_fields.hpp"
 
 namespace hil::sim {
 

@@ -1,11 +1,11 @@
-// describe_scenario_difference (hil/common/scenario.hpp): the first difference between two
+// describe_scenario_difference (hil/scenario/scenario.hpp): the first difference between two
 // canonical scenario texts, the message a node (Fast DDS or Cyclone) gives when it refuses a run
 // whose scenario is not its own.
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace {
 

@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
 #include "hil/controller/nussbaum.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace {
 

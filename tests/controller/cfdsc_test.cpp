@@ -788,7 +788,7 @@ CfdscParams trimmed_tuned(bool observer) {
   p.dsc.f3_nominal_per_s2 = f.f3;
   p.lag_time_constant_s = 0.03;
   p.dsc.guard.command_limit_rad = 47.0 * kDeg;  // above the inverse's largest command
-  // The scenario defaults (common/src/scenario_factories.cpp, scenario_cfdsc_defaults), which the
+  // The scenario defaults (scenario/src/scenario_factories.cpp, scenario_cfdsc_defaults), which the
   // trimmed examples run; zeta0 = the root of N(zeta0) = -1/f3_nominal there.
   p.dsc.k1 = 0.8;
   p.dsc.k2 = 1.25;

@@ -28,8 +28,8 @@
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/RunConfigPubSubTypes.h"
 #include "hil/common/dds/all.hpp"
-#include "hil/common/node.hpp"
 #include "hil/common/process.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hdds = hil::common::dds;
 using namespace hil::common;

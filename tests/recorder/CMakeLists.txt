@@ -1,4 +1,4 @@
-# The recorded quantities: the one table (hil/common/record_fields.hpp) against the run folder's
+# The recorded quantities: the one table (hil/recorder/record_fields.hpp) against the run folder's
 # earlier bytes, and its JSON copy for the code that is not C++ (monitor/web/record_fields.json).
 hil_add_gtest(NAME recorder_fields_test SOURCES record_fields_test.cpp LIBS hil::record)
 target_compile_definitions(recorder_fields_test PRIVATE

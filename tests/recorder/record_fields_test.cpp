@@ -1,6 +1,6 @@
-// The table of recorded quantities (hil/common/record_fields.hpp) against what the run folder held
-// before there was a table: the same header, the same row bytes, the same figure script, and the
-// recorder's sources as the MCAP check and the dashboard read them. timeseries.csv is compared
+// The table of recorded quantities (hil/recorder/record_fields.hpp) against what the run folder
+// held before there was a table: the same header, the same row bytes, the same figure script, and
+// the recorder's sources as the MCAP check and the dashboard read them. timeseries.csv is compared
 // byte for byte between hil-sim and the distributed run, and with older runs by users, so none of
 // it may drift when the table is edited by mistake.
 #include <gtest/gtest.h>
@@ -19,8 +19,8 @@
 
 #include <unistd.h>
 
-#include "hil/common/record_fields.hpp"
-#include "hil/common/run_record.hpp"
+#include "hil/recorder/record_fields.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace {
 

@@ -26,9 +26,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
 #include "hil/common/step.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace {
 

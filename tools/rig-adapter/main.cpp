@@ -40,11 +40,11 @@
 #include "hil/ParticipantStatusPubSubTypes.h"
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/RunConfigPubSubTypes.h"
-#include "hil/common/dds/all.hpp"   // the project's participant factory, transport profiles, QoS
-#include "hil/common/process.hpp"   // flags, logger, Shutdown (SIGINT/SIGTERM), monotonic_ns
-#include "hil/common/scenario.hpp"  // only for the simulated aircraft below
-#include "hil/common/timing.hpp"    // DurationHistogram: the input age, in the status
-#include "hil/common/trust.hpp"     // RoleBook, RejectionLog: who may write what (docs/topics.md)
+#include "hil/common/dds/all.hpp"     // the project's participant factory, transport profiles, QoS
+#include "hil/common/process.hpp"     // flags, logger, Shutdown (SIGINT/SIGTERM), monotonic_ns
+#include "hil/common/timing.hpp"      // DurationHistogram: the input age, in the status
+#include "hil/common/trust.hpp"       // RoleBook, RejectionLog: who may write what (docs/topics.md)
+#include "hil/scenario/scenario.hpp"  // only for the simulated aircraft below
 
 namespace {
 

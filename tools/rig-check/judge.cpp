@@ -6,7 +6,7 @@
 
 #include <spdlog/fmt/fmt.h>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hil::rig_check {
 

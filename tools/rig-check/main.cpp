@@ -36,11 +36,11 @@
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/spdlog.h>
 
-#include "hil/common/node.hpp"
 #include "hil/common/process.hpp"
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/launcher/supervisor.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "judge.hpp"
 #include "observer.hpp"
 

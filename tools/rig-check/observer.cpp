@@ -20,7 +20,7 @@
 #include "hil/ReferencePubSubTypes.h"
 #include "hil/RunConfigPubSubTypes.h"
 #include "hil/actuator/stages.hpp"
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/monitor/observer.hpp"
 
 namespace hil::rig_check {
@@ -56,8 +56,9 @@ namespace {
 constexpr double kHalfPi = 3.14159265358979323846 / 2.0;
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
-// The consumers' checks on a value (plant/node, controller/node, actuator/node, the recorder):
-// finite, and for an angle within +-90 deg. Appends the first problem to `why`.
+// The consumers' checks on a value (participants/plant, participants/controller,
+// participants/actuator, the recorder): finite, and for an angle within +-90 deg. Appends the first
+// problem to `why`.
 void finite(std::string& why, const char* field, double value) {
   if (why.empty() && !std::isfinite(value)) why = fmt::format("{} is {}", field, value);
 }
@@ -74,7 +75,7 @@ std::string check(const hil::PlantState& s) {
   angle(why, "gamma_rad", s.gamma_rad());
   angle(why, "theta_rad", s.theta_rad());
   angle(why, "alpha_rad", s.alpha_rad());
-  // The controller bounds q by the same number, pi/2 rad/s (controller/node: kMaxAngleRad).
+  // The controller bounds q by the same number, pi/2 rad/s (participants/controller: kMaxAngleRad).
   finite(why, "q_radps", s.q_radps());
   if (why.empty() && std::fabs(s.q_radps()) > kHalfPi) {
     why = fmt::format("q_radps {:.6g} rad/s beyond the controller's +-pi/2 rad/s", s.q_radps());

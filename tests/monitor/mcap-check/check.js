@@ -32,7 +32,7 @@ const TOPICS = {
   "hil/participant/status": "hil::ParticipantStatus",
 };
 // timeseries.csv column -> [topic, field]: the recorder's sources, from the one table of recorded
-// quantities (common/include/hil/common/record_fields.hpp), which hil-record-fields writes out as
+// quantities (recorder/include/hil/recorder/record_fields.hpp), which hil-record-fields writes out as
 // monitor/web/record_fields.json. Columns without a topic (step, t_s) are the step itself.
 const FIELDS = JSON.parse(
   fs.readFileSync(path.join(__dirname, "..", "..", "..", "monitor", "web", "record_fields.json"), "utf8"));

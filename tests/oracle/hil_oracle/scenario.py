@@ -10,7 +10,7 @@ import tomllib
 # Keys in degrees (deg or deg/s) that the model needs in radians.
 def _rad(value_deg):
     # from the C++ because the docs do not say how: the loader multiplies the file value by
-    # pi/180 (common/src/scenario_reader.cpp, `value * scale`, scale = kPi / 180). math.radians is
+    # pi/180 (scenario/src/scenario_reader.cpp, `value * scale`, scale = kPi / 180). math.radians is
     # the same product x * (pi / 180).
     return math.radians(value_deg)
 
@@ -28,7 +28,7 @@ class Scenario:
         # Time base (docs/conventions.md): integer nanoseconds, t_k = double(k dt_ns) 1e-9.
         # from the C++ because the docs do not say: dt_ns = llround(dt_s 1e9), the number of steps
         # is llround(duration / dt_s), and the dt every core is stepped with is double(dt_ns) 1e-9
-        # (sim/src/in_process_runner.cpp, common/src/scenario_factories.cpp Scenario::dt_ns, steps).
+        # (sim/src/in_process_runner.cpp, scenario/src/scenario_factories.cpp Scenario::dt_ns, steps).
         # The dt sentence is now in docs/plant.md "Integration".
         self.dt_ns = int(round(self.dt_s_file * 1e9))
         self.steps = int(round(self.duration_s / self.dt_s_file))

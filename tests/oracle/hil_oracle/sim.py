@@ -47,7 +47,7 @@ class DelayLine:
 def initial_state(sc, f_true):
     if sc.initial_trim:
         # from the C++ because the docs do not say which coefficients: the trim is that of the
-        # plant as simulated (aircraft.scale applied), q = 0 (common/src/scenario_factories.cpp; now
+        # plant as simulated (aircraft.scale applied), q = 0 (scenario/src/scenario_factories.cpp; now
         # in docs/plant.md "Integration").
         _, theta, _ = plt.trim(f_true, sc.initial_gamma_rad)
         return (sc.initial_gamma_rad, theta, 0.0)

@@ -30,7 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hil/campaign/distribution.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::campaign {
 

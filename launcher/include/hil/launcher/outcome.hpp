@@ -12,7 +12,7 @@
 #include <spdlog/logger.h>
 #include <nlohmann/json.hpp>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/launcher/run_plan.hpp"
 #include "hil/launcher/supervisor.hpp"
 #include "hil/recorder/recorder.hpp"

@@ -11,9 +11,9 @@
 #include <CLI/CLI.hpp>
 
 #include "hil/common/names.hpp"
-#include "hil/common/node.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/framework/node.hpp"
 #include "hil/launcher/supervisor.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::launcher {
 

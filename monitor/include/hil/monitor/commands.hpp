@@ -8,7 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hil::monitor {
 

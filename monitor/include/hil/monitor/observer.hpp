@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "hil/common/dds/participant.hpp"
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hil::monitor {
 

@@ -25,8 +25,8 @@
 #include "hil/ControllerDiagnosticsPubSubTypes.h"
 #include "hil/ParticipantStatusPubSubTypes.h"
 #include "hil/PlantStatePubSubTypes.h"
-#include "hil/common/node.hpp"
-#include "hil/common/run_record.hpp"
+#include "hil/framework/node.hpp"
+#include "hil/recorder/run_record.hpp"
 
 namespace hil::recorder {
 

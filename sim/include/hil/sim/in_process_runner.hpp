@@ -15,8 +15,8 @@
 #include <optional>
 #include <string>
 
-#include "hil/common/run_record.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/recorder/run_record.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::sim {
 

@@ -20,9 +20,9 @@
 #include "hil/ActuatorOutputPubSubTypes.h"
 #include "hil/PlantState.h"
 #include "hil/PlantStatePubSubTypes.h"
-#include "hil/common/node.hpp"
 #include "hil/common/step.hpp"
-#include "hil/common/step_input.hpp"
+#include "hil/framework/node.hpp"
+#include "hil/framework/step_input.hpp"
 
 namespace {
 

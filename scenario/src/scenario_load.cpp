@@ -6,7 +6,7 @@
 
 #include <toml++/toml.h>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "scenario_reader.hpp"
 
 namespace hil::common {

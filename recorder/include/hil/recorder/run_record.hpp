@@ -15,8 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hil/common/record_fields.hpp"
-#include "hil/common/scenario.hpp"
+#include "hil/recorder/record_fields.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::common {
 

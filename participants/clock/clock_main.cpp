@@ -18,7 +18,7 @@
 #include <thread>
 
 #include "hil/clock/clock_core.hpp"
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace {
 

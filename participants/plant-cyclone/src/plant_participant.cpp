@@ -1,10 +1,10 @@
-// Mirrors the lockstep participant of the Fast DDS nodes (common/src/node.cpp, NodeRuntime) and
-// the plant node around it (plant/node/plant_node.cpp): the same protocol (docs/lockstep.md), the
-// same topics, checks on every sample, lifecycle and exit statuses. It cannot share them:
-// NodeRuntime is built on hil_dds's Fast DDS endpoints. Everything that is not DDS is shared: the
-// plant core, the scenario and its canonical text and difference (hil_scenario), the step time and
-// link delay (hil_step), role and rejection bookkeeping and the lifecycle state names
-// (hil_process).
+// Mirrors the lockstep participant of the Fast DDS nodes (participants/framework/src/node.cpp,
+// NodeRuntime) and the plant node around it (participants/plant/plant_node.cpp): the same protocol
+// (docs/lockstep.md), the same topics, checks on every sample, lifecycle and exit statuses. It
+// cannot share them: NodeRuntime is built on hil_dds's Fast DDS endpoints. Everything that is not
+// DDS is shared: the plant core, the scenario and its canonical text and difference (hil_scenario),
+// the step time and link delay (hil_step), role and rejection bookkeeping and the lifecycle state
+// names (hil_process).
 #include "hil/cyclone/plant_participant.hpp"
 
 #include <unistd.h>
@@ -28,10 +28,10 @@
 
 #include "hil/common/lifecycle.hpp"
 #include "hil/common/names.hpp"
-#include "hil/common/scenario.hpp"
 #include "hil/common/step.hpp"
 #include "hil/common/trust.hpp"
 #include "hil/cyclone/support.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "hil_c/ActuatorOutput.h"
 #include "hil_c/ClockTick.h"
 #include "hil_c/ParticipantStatus.h"

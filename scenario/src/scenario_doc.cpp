@@ -2,7 +2,7 @@
 // computes them) and as the Markdown table of docs/scenario-format.md (`hil-sim --list-params`).
 #include <sstream>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "scenario_params.hpp"
 
 namespace hil::common {

@@ -1,4 +1,4 @@
-#include "hil/common/run_record.hpp"
+#include "hil/recorder/run_record.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

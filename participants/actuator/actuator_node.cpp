@@ -13,9 +13,9 @@
 #include "hil/ActuatorCommandPubSubTypes.h"
 #include "hil/ActuatorOutput.h"
 #include "hil/ActuatorOutputPubSubTypes.h"
-#include "hil/common/node.hpp"
 #include "hil/common/step.hpp"
-#include "hil/common/step_input.hpp"
+#include "hil/framework/node.hpp"
+#include "hil/framework/step_input.hpp"
 
 namespace {
 

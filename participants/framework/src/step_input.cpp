@@ -1,4 +1,4 @@
-#include "hil/common/step_input.hpp"
+#include "hil/framework/step_input.hpp"
 
 namespace hil::common {
 

@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::common {
 namespace {

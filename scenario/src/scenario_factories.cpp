@@ -2,7 +2,7 @@
 // scenario says, and the quantities derived from it (coefficients, x(0), step count).
 #include <cmath>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "scenario_params.hpp"
 
 namespace hil::common {

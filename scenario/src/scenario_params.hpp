@@ -2,7 +2,7 @@
 // with its unit, range and description (scenario_params.cpp), and the names a string key may take.
 // The loader's parts all walk this one table, so a key added here is read (scenario_reader.cpp),
 // written in the canonical text (scenario_canonical.cpp) and documented (scenario_doc.cpp) with no
-// other change. Defaults are those of the Scenario struct (hil/common/scenario.hpp).
+// other change. Defaults are those of the Scenario struct (hil/scenario/scenario.hpp).
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::common::scenario_detail {
 

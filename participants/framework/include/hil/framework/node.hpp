@@ -28,9 +28,9 @@
 #include "hil/common/lifecycle.hpp"
 #include "hil/common/names.hpp"
 #include "hil/common/process.hpp"
-#include "hil/common/scenario.hpp"
 #include "hil/common/timing.hpp"
 #include "hil/common/trust.hpp"
+#include "hil/scenario/scenario.hpp"
 
 namespace hil::common {
 
@@ -188,7 +188,7 @@ class NodeRuntime {
 
   // Subscribes to every tick (topic hil/clock/tick); `on_tick` runs in the DDS listener thread for
   // each TICK_STEP of this run. Only a node whose schedule joins the ticks subscribes (StepInput,
-  // hil/common/step_input.hpp, does it for the node: the controller, a rig's consumers); every
+  // hil/framework/step_input.hpp, does it for the node: the controller, a rig's consumers); every
   // runtime reads hil/clock/control anyway: its TICK_STEP 0 reaches `on_tick` too (if set),
   // TICK_STOP ends the run (wait_for_end returns), TICK_PAUSE and TICK_RESUME update the status.
   // Call before READY. With every_step = false only TICK_STEP 0 (the start, from hil/clock/control)

@@ -8,7 +8,7 @@
 
 #include <toml++/toml.h>
 
-#include "hil/common/scenario.hpp"
+#include "hil/scenario/scenario.hpp"
 #include "scenario_params.hpp"
 
 namespace hil::common {

@@ -1,4 +1,4 @@
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 #include <sys/prctl.h>
 #include <time.h>

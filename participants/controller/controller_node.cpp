@@ -15,9 +15,9 @@
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/Reference.h"
 #include "hil/ReferencePubSubTypes.h"
-#include "hil/common/node.hpp"
 #include "hil/common/step.hpp"
-#include "hil/common/step_input.hpp"
+#include "hil/framework/node.hpp"
+#include "hil/framework/step_input.hpp"
 
 namespace {
 

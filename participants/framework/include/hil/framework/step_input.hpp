@@ -15,7 +15,7 @@
 #include <optional>
 #include <string>
 
-#include "hil/common/node.hpp"
+#include "hil/framework/node.hpp"
 
 namespace hil::common {
 
