@@ -1,7 +1,8 @@
 # The bottom plumbing, written once and used by every process. It includes and links nothing above
 # it (no core, no scenario, no recorder, no participant framework: scripts/check-deps.py):
-#   hil_process  — command-line conventions, named loggers, clean shutdown, who holds which role and
-#                  what was rejected (trust.hpp) (no DDS)
+#   hil_process  — command-line conventions (the real-time flags of a run too: realtime_options.hpp),
+#                  named loggers, clean shutdown, who holds which role and what was rejected
+#                  (trust.hpp) (no DDS)
 #   hil_dds      — the one participant factory, transport profiles, QoS, typed publisher/subscriber
 #   hil_step     — header-only: t_k from integer ns and the link delay line (hil/common/step.hpp), shared
 #                  by hil-sim, the nodes, the recorder and the Cyclone plant (no DDS)
@@ -11,7 +12,7 @@
 # scenario/, the run folder (hil_record) in recorder/, the node runtime (hil_node) in
 # participants/framework/.
 add_library(hil_process STATIC src/process.cpp src/timing.cpp src/lifecycle.cpp src/self_child.cpp
-                        src/trust.cpp)
+                        src/trust.cpp src/names.cpp src/realtime_options.cpp)
 target_include_directories(hil_process PUBLIC include)
 target_link_libraries(hil_process PUBLIC CLI11::CLI11 spdlog::spdlog PRIVATE hil::warnings)
 add_library(hil::process ALIAS hil_process)

@@ -1,5 +1,5 @@
 // Participant names and topic names of the testbench (docs/topics.md), without DDS: the clock's
-// core and the nodes name the same things. names::check is defined in hil_node.
+// core and the nodes name the same things. names::check is defined in hil_process (src/names.cpp).
 #pragma once
 
 #include <cstring>
