@@ -1,7 +1,6 @@
-// The participant names of names.hpp that need code: the name check and the loop's order.
-#include <cctype>
-
 #include "hil/common/names.hpp"
+
+#include <cctype>
 
 namespace hil::common {
 

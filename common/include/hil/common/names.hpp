@@ -1,5 +1,6 @@
 // Participant names and topic names of the testbench (docs/topics.md), without DDS: the clock's
-// core and the nodes name the same things. names::check and producer_of are defined in hil_process.
+// core and the nodes name the same things. names::check and producer_of are defined in hil_process
+// (src/names.cpp).
 #pragma once
 
 #include <cstring>

@@ -1,0 +1,8 @@
+# hil_node: the runtime every lockstep participant shares (docs/lockstep.md): its DDS participant,
+# the run configuration handshake, the status heartbeat, the clock's ticks, step acknowledgements
+# the step inputs and the participant host (hil/framework/node.hpp, step_input.hpp, participant.hpp,
+# participant_host.hpp; namespace hil::common).
+add_library(hil_node STATIC src/node.cpp src/step_input.cpp src/participant_host.cpp src/mock_rig.cpp)
+target_include_directories(hil_node PUBLIC include)
+target_link_libraries(hil_node PUBLIC hil::dds hil::protocol hil::scenario PRIVATE hil::warnings)
+add_library(hil::node ALIAS hil_node)
