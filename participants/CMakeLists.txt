@@ -6,4 +6,5 @@ add_subdirectory(plant)          # hil-plant
 add_subdirectory(plant-cyclone)  # hil-plant-cyclone on Cyclone DDS (HIL_WITH_CYCLONE, default ON)
 add_subdirectory(actuator)       # hil-actuator
 add_subdirectory(controller)     # hil-controller
+add_subdirectory(passthrough-actuator)  # hil-actuator-passthrough: the example participant
 add_subdirectory(clock)          # hil-clock

@@ -99,11 +99,13 @@ NODES = {
     "plant node": ["participants/plant"],
     "actuator node": ["participants/actuator"],
     "controller node": ["participants/controller"],
-    "clock main": ["participants/participants/clock/clock_main.cpp"],
+    "clock main": ["participants/clock/clock_main.cpp"],
     "Cyclone plant": ["participants/plant-cyclone"],
+    "pass-through actuator": ["participants/passthrough-actuator"],
 }
 NODE_TARGETS = {"hil-plant": "plant node", "hil-actuator": "actuator node",
-                "hil-controller": "controller node", "hil-clock": "clock main"}
+                "hil-controller": "controller node", "hil-clock": "clock main",
+                "hil-actuator-passthrough": "pass-through actuator"}
 # A Fast DDS node links the plumbing of common/ and the node framework only; the clock also its
 # core.
 NODE_EXTRA_LINKS = {"hil-clock": {"hil_clock_core"}, "*": {"hil_warnings"}}
@@ -616,7 +618,7 @@ FAKE_TREE = {
     "participants/clock/CMakeLists.txt":
         "add_executable(hil-clock clock_main.cpp)\n"
         "target_link_libraries(hil-clock PRIVATE hil::clock_core hil::node)\n",
-    "participants/participants/clock/clock_main.cpp": '#include "hil/framework/node.hpp"\n',
+    "participants/clock/clock_main.cpp": '#include "hil/framework/node.hpp"\n',
     "participants/plant/CMakeLists.txt": "add_executable(hil-plant plant_node.cpp)\n"
                                          "target_link_libraries(hil-plant PRIVATE hil::node)\n",
     "participants/plant/plant_node.cpp": '#include "hil/framework/node.hpp"\n',

@@ -162,7 +162,7 @@ std::vector<std::string> relay_arguments(const Options& options, const std::stri
   return args;
 }
 
-// The clock's ticker settings (participants/participants/clock/clock_main.cpp, run_ticker), on the calling
+// The clock's ticker settings (participants/clock/clock_main.cpp, run_ticker), on the calling
 // thread: 1 ns timer slack, and with --rt-priority SCHED_FIFO and mlockall. A refusal is reported,
 // not fatal, as the clock does.
 void configure_ticker_thread(const Options& options, const std::shared_ptr<spdlog::logger>& log) {

@@ -11,7 +11,7 @@ add_executable(hil-shm-check hil_shm_check.cpp)
 target_link_libraries(hil-shm-check PRIVATE hil::launcher hil::warnings)
 set_target_properties(hil-inject hil-intruder hil-shm-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-controller hil-sim hil-inject hil-intruder hil-shm-check hil-keystore)
+set(HIL_DISTRIBUTED_TOOLS hil-run hil-clock hil-plant hil-actuator hil-actuator-passthrough hil-controller hil-sim hil-inject hil-intruder hil-shm-check hil-keystore)
 set(HIL_DISTRIBUTED_ENV
   HIL_BIN=${CMAKE_BINARY_DIR}/bin
   HIL_TEST_BIN=${CMAKE_BINARY_DIR}/tests
@@ -53,6 +53,8 @@ endforeach()
 
 # Started by hand, without the launcher; and hil-run --external plant with a hand-started plant.
 hil_distributed_test(by_hand 180 by_hand.sh)
+# The example participant of the framework (docs/architecture.md "Adding a participant").
+hil_distributed_test(passthrough 120 passthrough.sh)
 # Faults.
 foreach(victim clock plant actuator controller)
   hil_distributed_test(kill_${victim} 120 kill.sh ${victim})
