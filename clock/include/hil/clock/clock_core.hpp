@@ -193,7 +193,7 @@ class ClockCore {
   void on_lockstep_ack_locked(std::size_t who, const StepAckSample& ack);
   void on_realtime_ack_locked(std::size_t who, const StepAckSample& ack, std::int64_t arrived_ns);
   void grant_locked();
-  // supervise() in parts (clock_core.cpp says what each does).
+  // supervise() in parts (clock_run.cpp says what each does).
   bool watch_once();
   void apply_pause_request_locked();
   bool advance_step_locked();
