@@ -18,8 +18,9 @@ target_include_directories(hil_monitor_live PUBLIC include)
 target_link_libraries(hil_monitor_live PUBLIC hil::monitor_metrics hil::node PRIVATE hil::warnings)
 add_library(hil::monitor_live ALIAS hil_monitor_live)
 
-add_executable(hil-monitor src/main.cpp src/record.cpp src/record_join.cpp src/record_capture.cpp
-  src/record_finish.cpp src/record_mcap.cpp src/serve.cpp src/report.cpp)
+add_executable(hil-monitor src/main.cpp src/live_topics.cpp src/list.cpp src/echo.cpp src/hz.cpp
+  src/watch.cpp src/record.cpp src/record_join.cpp src/record_capture.cpp src/record_finish.cpp
+  src/record_mcap.cpp src/serve.cpp src/report.cpp)
 target_link_libraries(hil-monitor PRIVATE hil::monitor_format hil::monitor_live hil::node
                                           hil::warnings)
 
