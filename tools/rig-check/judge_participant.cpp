@@ -206,6 +206,12 @@ std::string offer_text(const WriterOffer& w) {
                      w.representations.empty() ? "" : " " + join(w.representations, "/"));
 }
 
+// The writer's liveliness lease for the report: in ms, null if infinite.
+nlohmann::json lease_ms(const WriterOffer& w) {
+  return w.lease_ns < 0 ? nlohmann::json(nullptr)
+                        : nlohmann::json(static_cast<double>(w.lease_ns) * 1e-6);
+}
+
 std::string prefix_of(const std::string& guid) {
   return guid.substr(0, guid.find('|'));
 }
@@ -234,17 +240,14 @@ Item qos(const Context& c) {
     }
     for (const auto* w : found) {
       prefixes.insert(prefix_of(w->guid));
-      writers.push_back(
-          {{"topic", w->topic},
-           {"guid", w->guid},
-           {"participant", w->participant},
-           {"type", w->type},
-           {"reliable", w->reliable},
-           {"durability", w->durability},
-           {"liveliness", w->liveliness},
-           {"lease_ms", w->lease_ns < 0
-                            ? nlohmann::json(nullptr)
-                            : nlohmann::json(static_cast<double>(w->lease_ns) * 1e-6)}});
+      writers.push_back({{"topic", w->topic},
+                         {"guid", w->guid},
+                         {"participant", w->participant},
+                         {"type", w->type},
+                         {"reliable", w->reliable},
+                         {"durability", w->durability},
+                         {"liveliness", w->liveliness},
+                         {"lease_ms", lease_ms(*w)}});
       if (const std::string wrong = judge_offer(*w, topic.type, true); !wrong.empty()) {
         problems.push_back(topic.name + " writer " + w->guid + " offers " + wrong);
       } else {
@@ -261,14 +264,11 @@ Item qos(const Context& c) {
     }
   }
   if (status != nullptr) {
-    writers.push_back(
-        {{"topic", status->topic},
-         {"guid", status->guid},
-         {"participant", status->participant},
-         {"reliable", status->reliable},
-         {"lease_ms", status->lease_ns < 0
-                          ? nlohmann::json(nullptr)
-                          : nlohmann::json(static_cast<double>(status->lease_ns) * 1e-6)}});
+    writers.push_back({{"topic", status->topic},
+                       {"guid", status->guid},
+                       {"participant", status->participant},
+                       {"reliable", status->reliable},
+                       {"lease_ms", lease_ms(*status)}});
     if (const std::string wrong = judge_offer(*status, "hil::ParticipantStatus", false);
         !wrong.empty()) {
       problems.push_back(std::string(hil::common::topics::kStatus) + " writer offers " + wrong);
