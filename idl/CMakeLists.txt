@@ -15,9 +15,12 @@ endforeach()
 
 add_custom_command(
   OUTPUT ${HIL_IDL_SOURCES} ${HIL_IDL_HEADERS}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${HIL_IDL_OUT}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${HIL_IDL_OUT} ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen-tmp
   # -replace: without it fastddsgen silently keeps existing files and IDL edits never reach the code.
-  COMMAND ${FASTDDSGEN} -replace -cs -d ${HIL_IDL_OUT} -I ${CMAKE_CURRENT_SOURCE_DIR}/hil ${HIL_IDL_FILES}
+  # -t: its preprocessed copies (NAME.idl.cc) go to this build's own folder, not to /tmp under a
+  # fixed name, where two builds on one machine (two checkouts) overwrote each other's.
+  COMMAND ${FASTDDSGEN} -replace -cs -t ${CMAKE_CURRENT_BINARY_DIR}/fastddsgen-tmp -d ${HIL_IDL_OUT}
+          -I ${CMAKE_CURRENT_SOURCE_DIR}/hil ${HIL_IDL_FILES}
   DEPENDS ${HIL_IDL_FILES}
   COMMENT "fastddsgen: generating the IDL contract"
   VERBATIM)
