@@ -24,3 +24,7 @@ hil_add_gtest(NAME lifecycle_test SOURCES lifecycle_test.cpp LIBS hil::process L
 hil_add_gtest(NAME trust_test SOURCES trust_test.cpp LIBS hil::process LABELS unit TIMEOUT 30)
 hil_add_gtest(NAME text_test SOURCES text_test.cpp LIBS hil::process hil::text LABELS unit TIMEOUT 30)
 hil_add_gtest(NAME protocol_test SOURCES protocol_test.cpp LIBS hil::protocol LABELS unit TIMEOUT 30)
+# The PlantState table (hil/scenario/plant_state_fields.hpp) against the hand-written fills and the
+# record table; hil::idl for a generated Fast DDS type to copy into.
+hil_add_gtest(NAME plant_state_fields_test SOURCES plant_state_fields_test.cpp
+  LIBS hil::scenario hil::record_fields hil::idl LABELS unit TIMEOUT 30)
