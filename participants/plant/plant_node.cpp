@@ -30,15 +30,9 @@ class Plant final : public StatefulParticipant<hil::ActuatorOutput, hil::PlantSt
   }
 
   hil::PlantState output(std::uint64_t k) override {
-    const hil::plant::State& x = plant_.state();
-    const double t_s = step_time_s(k, dt_ns_);
-    hil::PlantState s;
-    s.gamma_rad(x.gamma_rad);
-    s.theta_rad(x.theta_rad);
-    s.q_radps(x.q_radps);
-    s.alpha_rad(x.theta_rad - x.gamma_rad);
-    s.d_w_radps(d_w_.value(t_s));
-    s.d_n_radps2(d_n_.value(t_s));
+    hil::PlantState s;  // its fields from the one table (hil/scenario/plant_state_fields.hpp)
+    set_plant_state_fields(s,
+                           plant_state_values(plant_.state(), d_w_, d_n_, step_time_s(k, dt_ns_)));
     return s;
   }
 

@@ -46,6 +46,9 @@
 #include "hil/common/trust.hpp"       // RoleBook, RejectionLog: who may write what (docs/topics.md)
 #include "hil/scenario/scenario.hpp"  // only for the simulated aircraft below
 
+// PlantState's fields from one table (alpha = theta - gamma), as every plant of the testbench.
+#include "hil/scenario/plant_state_fields.hpp"
+
 namespace {
 
 namespace hdds = hil::common::dds;
@@ -445,19 +448,16 @@ class PlantRig {
                             n, x.gamma_rad, x.theta_rad, x.q_radps));
       return false;
     }
-    // 4c. PlantState n. d_w and d_n are disturbance TRUTH fields (for the record) that a real rig
-    // cannot know: the contract is that a rig sends 0.0 for them, never NaN (the recorder rejects
-    // a sample with any non-finite field; the controller checks gamma, theta and q only).
+    // 4c. PlantState n, its fields from the testbench's table (alpha = theta - gamma). d_w and d_n
+    // are disturbance TRUTH fields (for the record) that a real rig cannot know: the contract is
+    // that a rig sends 0.0 for them, never NaN (the recorder rejects a sample with any non-finite
+    // field; the controller checks gamma, theta and q only).
     hil::PlantState s;
     s.stamp().run_id(config_.run_id());
     s.stamp().step(n);
     s.stamp().t_ns(static_cast<std::int64_t>(n) * config_.dt_ns());
-    s.gamma_rad(x.gamma_rad);
-    s.theta_rad(x.theta_rad);
-    s.q_radps(x.q_radps);
-    s.alpha_rad(x.theta_rad - x.gamma_rad);
-    s.d_w_radps(0.0);
-    s.d_n_radps2(0.0);
+    hil::common::set_plant_state_fields(
+        s, hil::common::plant_state_values({x.gamma_rad, x.theta_rad, x.q_radps}, 0.0, 0.0));
     state_writer_.write(s);
     last_step_.store(n);
     return true;

@@ -22,6 +22,7 @@
 #include "hil/Reference.h"
 #include "hil/ReferencePubSubTypes.h"
 #include "hil/common/names.hpp"
+#include "hil/scenario/plant_state_fields.hpp"  // a PlantState's fields: set_plant_state_fields
 
 namespace hil::common::contract {
 
