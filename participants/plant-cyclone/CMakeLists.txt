@@ -1,6 +1,7 @@
-# hil-plant-cyclone: a second plant implementation on Cyclone DDS's C API (docs/cyclone-plant.md).
-# It shares only the IDL contract (compiled here by Cyclone's idlc) and the pure cores with the
-# rest of the testbench: no hil_dds, no hil_node, no Fast DDS.
+# hil-plant-cyclone: the plant participant on Cyclone DDS's C API (docs/cyclone-plant.md). It shares
+# the IDL contract (compiled here by Cyclone's idlc), the pure cores, the scenario and the DDS-free
+# step protocol (hil_protocol, hil_process) with the rest of the testbench: no hil_dds, no hil_node,
+# no Fast DDS. What is here is the Cyclone binding.
 option(HIL_WITH_CYCLONE "Build hil-plant-cyclone and hil-cyclone-echo on Cyclone DDS" ON)
 if(NOT HIL_WITH_CYCLONE)
   return()
@@ -41,17 +42,20 @@ target_include_directories(hil_cyclone_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_
 target_link_libraries(hil_cyclone_idl PUBLIC CycloneDDS::ddsc)
 add_library(hil::cyclone_idl ALIAS hil_cyclone_idl)
 
-# The glue: Cyclone configuration (loopback only, no multicast), the QoS presets mirrored from
-# common/src/dds/qos.cpp, the plant participant (the lockstep protocol of docs/lockstep.md).
+# The binding: Cyclone configuration (loopback only, no multicast), the QoS presets mirrored from
+# common/src/dds/qos.cpp, the participant's runtime and the plant participant on hil_protocol (the
+# step protocol of docs/lockstep.md, without DDS).
 add_library(hil_cyclone STATIC
   src/config.cpp
   src/qos.cpp
   src/bind_guard.cpp
   src/support.cpp
+  src/runtime.cpp
   src/plant_participant.cpp)
 target_include_directories(hil_cyclone PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hil_cyclone
-  PUBLIC hil::cyclone_idl hil::plant_core hil::scenario spdlog::spdlog Threads::Threads
+  PUBLIC hil::cyclone_idl hil::plant_core hil::scenario hil::protocol spdlog::spdlog
+         Threads::Threads
   PRIVATE hil::step hil::process hil::text ${CMAKE_DL_LIBS} hil::warnings)
 add_library(hil::cyclone ALIAS hil_cyclone)
 

@@ -1,6 +1,7 @@
 // hil-plant-cyclone: the aircraft plant (plant core, eq. 1) as a lockstep participant on Cyclone
-// DDS (C API), interoperating with the Fast DDS clock, actuator, controller and recorder. Same
-// protocol, topics, QoS and results as hil-plant (docs/cyclone-plant.md, docs/lockstep.md).
+// DDS (C API), interoperating with the Fast DDS clock, actuator, controller and recorder. The step
+// protocol is hil_protocol's, as hil-plant's; the topics, QoS and results are hil-plant's
+// (docs/cyclone-plant.md, docs/lockstep.md).
 #include <cstdlib>
 #include <exception>
 #include <iostream>

@@ -1,5 +1,6 @@
-// The aircraft plant (hil::plant_core, eq. 1) as a lockstep participant on Cyclone DDS: the same
-// protocol as hil-plant (docs/lockstep.md), with its own DDS layer. Participant name "plant".
+// The aircraft plant (hil::plant_core, eq. 1) as a lockstep participant on Cyclone DDS: the Cyclone
+// binding (entities, QoS, polling, the C types) of the step protocol that is hil_protocol's and
+// hil_process's (docs/lockstep.md), the one hil-plant runs on Fast DDS. Participant name "plant".
 #pragma once
 
 #include <chrono>
