@@ -15,11 +15,14 @@ add_library(hil_launcher STATIC
   src/outcome.cpp
   src/summary.cpp)
 target_include_directories(hil_launcher PUBLIC include)
-target_link_libraries(hil_launcher PUBLIC hil::node hil::recorder PRIVATE hil::warnings)
+# The library reads the recorder's peer table and builds node options, but neither links the node
+# runtime nor hosts the recorder: hil-run does (it is the recorder's process).
+target_link_libraries(hil_launcher PUBLIC hil::node_options hil::peer_status hil::scenario
+                      hil::process PRIVATE hil::warnings)
 add_library(hil::launcher ALIAS hil_launcher)
 
 add_executable(hil-run src/hil_run_main.cpp)
-target_link_libraries(hil-run PRIVATE hil::launcher hil::recorder hil::process hil::warnings)
+target_link_libraries(hil-run PRIVATE hil::launcher hil::recorder hil::node hil::process hil::warnings)
 # No scenario on the command line: the source tree's Example 9 (or scenarios/... in the working
 # directory if the source tree is gone).
 target_compile_definitions(hil-run PRIVATE

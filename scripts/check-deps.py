@@ -27,7 +27,8 @@ Four kinds of rule (docs/architecture.md "Dependency rules"):
            (participants/framework; the clock also its core); only hil-sim, the campaign,
            benchmarks and tests link the in-process runner; only the launcher, hil-rig-check and
            tests link a launcher library; the recorder links neither a launcher nor a monitor
-           library.
+           library; the launcher's library (hil_launcher) links neither the node runtime nor the
+           recorder.
 
 Standard library only (no packages): runs with any python3 >= 3.8.
 """
@@ -551,6 +552,11 @@ def check(root):
         bad = {n for n, t in targets.items()
                if t.kind != "unknown" and any(under(t.dir, d) for d in RECORDER_FORBIDDEN_DIRS)}
         forbid_closure(rec, bad, "the recorder links neither a launcher nor a monitor library")
+    launcher = targets.get("hil_launcher")
+    if launcher:
+        forbid_closure(launcher, {"hil_node", "hil_recorder"},
+                       "the launcher's library neither links the node runtime nor the recorder "
+                       "(hil-run, the recorder's process, does)")
 
     summary = "%d targets, %d core files, %d DDS-free libraries" % (
         len([t for t in targets.values() if t.kind != "unknown"]), len(core_files),
@@ -606,7 +612,10 @@ FAKE_TREE = {
     "participants/framework/CMakeLists.txt":
         "add_library(hil_node STATIC src/node.cpp)\n"
         "target_link_libraries(hil_node PUBLIC hil::dds hil::scenario)\n"
-        "add_library(hil::node ALIAS hil_node)\n",
+        "add_library(hil::node ALIAS hil_node)\n"
+        "add_library(hil_node_options INTERFACE)\n"
+        "target_link_libraries(hil_node_options INTERFACE hil::dds)\n"
+        "add_library(hil::node_options ALIAS hil_node_options)\n",
     "participants/framework/include/hil/framework/node.hpp":
         '#include "hil/ClockTick.h"\n#include <fastdds/dds/topic/Topic.hpp>\n'
         '#include "hil/scenario/scenario.hpp"\n',
@@ -655,7 +664,7 @@ FAKE_TREE = {
     "recorder/src/recorder.cpp": '#include "hil/framework/node.hpp"\n'
                                  '#include "hil/recorder/run_record.hpp"\n',
     "launcher/CMakeLists.txt": "add_library(hil_launcher STATIC src/supervisor.cpp)\n"
-                               "target_link_libraries(hil_launcher PUBLIC hil::node)\n"
+                               "target_link_libraries(hil_launcher PUBLIC hil::node_options)\n"
                                "add_library(hil::launcher ALIAS hil_launcher)\n"
                                "add_executable(hil-run src/main.cpp)\n"
                                "target_link_libraries(hil-run PRIVATE hil::launcher hil::recorder)\n",
@@ -732,6 +741,8 @@ VIOLATIONS = [
      "target_link_libraries(hil-plant PRIVATE hil::sim)\n", ["hil-plant", "hil_sim"]),
     ("hil-monitor links the launcher", "monitor/CMakeLists.txt",
      "target_link_libraries(hil-monitor PRIVATE hil::launcher)\n", ["hil-monitor", "hil_launcher"]),
+    ("the launcher's library links the node runtime", "launcher/CMakeLists.txt",
+     "target_link_libraries(hil_launcher PRIVATE hil::node)\n", ["hil_launcher", "hil_node"]),
     ("the recorder links the launcher", "recorder/CMakeLists.txt",
      "target_link_libraries(hil_recorder PRIVATE hil::launcher)\n",
      ["hil_recorder", "hil_launcher"]),

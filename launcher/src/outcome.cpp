@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "hil/common/lifecycle.hpp"
 #include "hil/common/timing.hpp"
 
 namespace hil::launcher {
@@ -225,9 +226,9 @@ nlohmann::json processes_json(const std::vector<Child>& children,
         {"host", seen ? nlohmann::json(it->second.host) : nlohmann::json(nullptr)},
         {"external", true},
         {"exit_status", nullptr},
-        {"exit",
-         seen ? std::string("external, last ") + common::lifecycle_state_name(it->second.state)
-              : "external, never seen"},
+        {"exit", seen ? std::string("external, last ") +
+                            common::lifecycle_state_name(static_cast<long>(it->second.state))
+                      : "external, never seen"},
         {"max_rss_kb", nullptr},
         {"log", nullptr}};
     add_status_counters(entry, peers, name);

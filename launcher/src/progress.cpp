@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "hil/framework/node.hpp"
+#include "hil/common/lifecycle.hpp"
 
 namespace hil::launcher {
 
@@ -26,7 +26,8 @@ std::string waiting_report(const std::map<std::string, recorder::PeerStatus>& pe
                it->second.message.rfind("waiting for ", 0) == 0) {
       waiting_only.push_back(name + " (" + it->second.message + ")");
     } else if (it->second.state != hil::STATE_READY && it->second.state != hil::STATE_RUNNING) {
-      missing.push_back(name + " (" + common::lifecycle_state_name(it->second.state) +
+      missing.push_back(name + " (" +
+                        common::lifecycle_state_name(static_cast<long>(it->second.state)) +
                         (it->second.message.empty() ? "" : ": " + it->second.message) + ")");
     }
   }

@@ -12,10 +12,10 @@
 #include <spdlog/logger.h>
 #include <nlohmann/json.hpp>
 
-#include "hil/framework/node.hpp"
+#include "hil/common/realtime_options.hpp"
 #include "hil/launcher/run_plan.hpp"
 #include "hil/launcher/supervisor.hpp"
-#include "hil/recorder/recorder.hpp"
+#include "hil/recorder/peer_status.hpp"
 
 namespace hil::launcher {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "hil/recorder/recorder.hpp"
+#include "hil/recorder/peer_status.hpp"
 
 namespace hil::launcher {
 

@@ -11,7 +11,8 @@
 #include <CLI/CLI.hpp>
 
 #include "hil/common/names.hpp"
-#include "hil/framework/node.hpp"
+#include "hil/common/realtime_options.hpp"
+#include "hil/framework/node_options.hpp"
 #include "hil/launcher/supervisor.hpp"
 #include "hil/scenario/scenario.hpp"
 

@@ -26,6 +26,7 @@
 #include "hil/ParticipantStatusPubSubTypes.h"
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/framework/node.hpp"
+#include "hil/recorder/peer_status.hpp"
 #include "hil/recorder/run_record.hpp"
 
 namespace hil::recorder {
@@ -37,28 +38,6 @@ namespace hil::recorder {
 // may hold many steps: the depth is the writers' real-time depth (common::kRealtimeDataDepth). The
 // listener takes every sample as it arrives, so the depth costs nothing in lockstep.
 inline constexpr std::int32_t kRecorderReaderDepth = common::kRealtimeDataDepth;
-
-// What the recorder knows about another participant from its ParticipantStatus.
-struct PeerStatus {
-  hil::LifecycleState state = hil::STATE_STARTING;
-  std::uint64_t run_id = 0;
-  std::uint64_t last_step = 0;
-  std::uint64_t rejected = 0;
-  std::map<std::string, std::uint64_t> rejected_by_reason;  // ParticipantStatus.rejected_by_reason
-  std::uint32_t foreign_writers = 0;
-  std::uint64_t incompatible_qos = 0;
-  std::int32_t pid = 0;
-  std::string host;
-  std::string message;
-  std::int64_t seen_ns = 0;  // launcher's monotonic ns of the last heartbeat
-  // Real-time mode: the participant's own timing, as of its last status.
-  hil::ParticipationMode mode = hil::MODE_LOCKSTEP;
-  std::uint64_t overruns = 0;
-  hil::TimingSummary compute, tick_jitter, state_to_delta, input_age;
-  std::map<std::string, std::uint64_t> overruns_by_participant;  // the clock's
-  std::uint64_t stale_inputs = 0;     // a consumer of a rig: steps on a stale sample
-  std::int64_t input_max_age_ns = 0;  // its limit
-};
 
 // How a recorder other than hil-run's reads (hil-monitor record). The defaults are hil-run's.
 struct RecorderOptions {

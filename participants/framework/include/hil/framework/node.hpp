@@ -33,27 +33,11 @@
 #include "hil/common/realtime_options.hpp"
 #include "hil/common/timing.hpp"
 #include "hil/common/trust.hpp"
+#include "hil/framework/node_options.hpp"
 #include "hil/scenario/scenario.hpp"
 
 namespace hil::common {
 
-// Timing of the protocol. Heartbeats every 100 ms; a peer silent for `peer_lost` is dead.
-// The wait for the peers' endpoints has no timeout of its own: it lasts while the clock waits
-// (hil-clock --wait-timeout-s, which ends it with TICK_STOP) and the clock's heartbeat comes, so
-// one timeout governs every participant's wait. `match_timeout` is only a last bound.
-struct NodeTiming {
-  std::chrono::milliseconds heartbeat{100};
-  std::chrono::milliseconds peer_lost{500};
-  std::chrono::milliseconds config_timeout{15000};   // wait for the run configuration
-  std::chrono::milliseconds match_timeout{3600000};  // last bound on the wait for the peers
-};
-
-// Command-line options of a node: the common flags plus the transport extras.
-struct NodeOptions {
-  CommonOptions common;
-  dds::TransportExtras transport_extras;
-  double config_timeout_s = 15.0;
-};
 void add_node_options(CLI::App& app, NodeOptions& options);
 
 // Thrown when a node refuses the run (configuration mismatch): exit status 2.
