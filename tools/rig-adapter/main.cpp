@@ -1,12 +1,13 @@
 // hil-rig-adapter-template: a template rig adapter for the PLANT role, free-running
-// (docs/rig-integration.md, docs/realtime.md; README.md next to this file). A lab copies this one
-// file, replaces the "FILL THIS IN" section with its own I/O, and has a plant rig for a run:
+// (docs/rig-integration.md, docs/realtime.md; README.md next to this file). A lab copies this
+// folder, replaces rig_io.hpp (the rig's I/O) with its own, and has a plant rig for a run:
 //
 //   hil-run SCENARIO --mode realtime --free-running plant --external plant   # prints the domain
 //   hil-rig-adapter-template --domain N                                     # this program
 //
-// It speaks the testbench protocol directly against the IDL types (idl/hil/*.idl), on purpose
-// without hil::common::NodeRuntime, so that everything a rig must do is in this file:
+// It speaks the testbench protocol against the IDL types (idl/hil/*.idl) without the node runtime
+// (hil::common::NodeRuntime), so that everything a rig must do is in this file; its rules are the
+// testbench's own (the lifecycle state machine, the period clock, the clock watch of hil_protocol):
 //   1. participant "plant"; read hil/run/config (bounded wait); refuse anything but a real-time run
 //      that lists "plant" in RunConfig.free_running (status ERROR, exit 2);
 //   2. publish ParticipantStatus every 100 ms, and at once on every change of state;
@@ -21,7 +22,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -40,14 +40,16 @@
 #include "hil/ParticipantStatusPubSubTypes.h"
 #include "hil/PlantStatePubSubTypes.h"
 #include "hil/RunConfigPubSubTypes.h"
-#include "hil/common/dds/all.hpp"     // the project's participant factory, transport profiles, QoS
-#include "hil/common/process.hpp"     // flags, logger, Shutdown (SIGINT/SIGTERM), monotonic_ns
-#include "hil/common/timing.hpp"      // DurationHistogram: the input age, in the status
-#include "hil/common/trust.hpp"       // RoleBook, RejectionLog: who may write what (docs/topics.md)
-#include "hil/scenario/scenario.hpp"  // only for the simulated aircraft below
+#include "hil/common/dds/all.hpp"    // the project's participant factory, transport profiles, QoS
+#include "hil/common/lifecycle.hpp"  // the lifecycle state machine every participant uses
+#include "hil/common/names.hpp"      // the topics and roles of the contract
+#include "hil/common/process.hpp"    // flags, logger, Shutdown (SIGINT/SIGTERM), monotonic_ns
+#include "hil/common/protocol/watchdog.hpp"  // the rig's period clock, the clock watch
+#include "hil/common/timing.hpp"             // DurationHistogram: the input age, in the status
+#include "hil/common/trust.hpp"  // RoleBook, RejectionLog: who may write what (docs/topics.md)
 
-// PlantState's fields from one table (alpha = theta - gamma), as every plant of the testbench.
-#include "hil/scenario/plant_state_fields.hpp"
+#include "hil/scenario/plant_state_fields.hpp"  // PlantState from one table, as every plant's
+#include "rig_io.hpp"                           // the rig's I/O: the part a lab replaces
 
 namespace {
 
@@ -55,17 +57,12 @@ namespace hdds = hil::common::dds;
 using hil::common::monotonic_ns;
 using namespace std::chrono_literals;
 
-// The contract's names (docs/topics.md; the same as hil::common::topics and names in node.hpp).
-namespace topics {
-constexpr const char* kRunConfig = "hil/run/config";            // RunConfig, durable
-constexpr const char* kControl = "hil/clock/control";           // ClockTick: start, pause, stop
-constexpr const char* kStatus = "hil/participant/status";       // ParticipantStatus, everyone's
-constexpr const char* kPlantState = "hil/plant/state";          // PlantState, this rig's output
-constexpr const char* kActuatorOutput = "hil/actuator/output";  // ActuatorOutput, its input
-}  // namespace topics
-constexpr const char* kPlant = "plant";  // this participant's name
-constexpr const char* kClock = "clock";
-constexpr const char* kActuator = "actuator";  // the role whose samples the rig steps on
+// The contract's names (docs/topics.md): the topics, and the roles this rig is (plant) and hears
+// from (the clock; the actuator, whose samples it steps on).
+namespace topics = hil::common::topics;
+using hil::common::names::kActuator;
+using hil::common::names::kClock;
+using hil::common::names::kPlant;
 // The per-step data QoS of a real-time run is per_step_qos(256): reliable, volatile, keep-last
 // 256, liveliness 200 ms (NodeRuntime::data_qos, hil::common::kRealtimeDataDepth).
 constexpr std::int32_t kDataDepth = 256;
@@ -79,99 +76,34 @@ constexpr std::uint32_t kSafeStateBit = 16u;
 // run). 5 as the scenario's watchdog.output_max_age_periods (its default) for hil-plant.
 constexpr std::int64_t kStaleAfterPeriods = 5;
 
-// ==================================== FILL THIS IN: the rig's I/O ===============================
-// Everything a lab changes is between these two lines. Units as in idl/hil/PlantState.idl.
-struct RigState {
-  double gamma_rad;  // flight-path angle, positive velocity up
-  double theta_rad;  // pitch angle, positive nose up
-  double q_radps;    // pitch rate, positive nose up
-};
-
-// Called from one thread only (the period loop), never concurrently.
-class RigIo {
- public:
-  virtual ~RigIo() = default;
-  virtual void write_elevator_rad(double delta_rad) = 0;  // held until the next call
-  virtual RigState read_state() = 0;                      // the state now
-  // The run is over or broken: put the rig somewhere safe. This template holds the last elevator
-  // (the simulated aircraft needs nothing more); a lab may choose neutral (0 rad) or cut power.
-  virtual void go_safe() = 0;
-};
-
-// The stand-in for the hardware: the project's pure plant core (eq. 1, plant/include/hil/plant),
-// built from the run's scenario as hil-plant builds it, and integrated over the wall time that has
-// passed, one dt per period, with the elevator held, as a real aircraft would fly on. A lab
-// replaces this class with one that drives its servo and reads its sensors.
-class SimulatedAircraftIo final : public RigIo {
- public:
-  SimulatedAircraftIo(const hil::common::Scenario& scenario, std::int64_t dt_ns)
-      : plant_(hil::common::make_plant(scenario)), dt_ns_(dt_ns) {}
-  void write_elevator_rad(double delta_rad) override {
-    advance();  // the time until now flew with the previous elevator
-    if (!started_) anchor_ns_ = monotonic_ns();
-    started_ = true;  // frozen until the first elevator, as hil-plant --free-running holds
-    delta_rad_ = delta_rad;
-  }
-  RigState read_state() override {
-    advance();
-    const hil::plant::State& x = plant_.state();
-    return {x.gamma_rad, x.theta_rad, x.q_radps};
-  }
-  void go_safe() override {}  // holds the last elevator; the aircraft is not advanced any more
-
- private:
-  void advance() {  // whole periods of wall time since the first elevator
-    if (!started_) return;
-    const auto due = static_cast<std::uint64_t>(std::llround(
-        static_cast<double>(monotonic_ns() - anchor_ns_) / static_cast<double>(dt_ns_)));
-    const double dt_s = static_cast<double>(dt_ns_) * 1e-9;
-    for (; done_ < due; ++done_) plant_.step(static_cast<double>(done_) * dt_s, dt_s, delta_rad_);
-  }
-  hil::plant::LongitudinalPlant plant_;
-  const std::int64_t dt_ns_;
-  bool started_ = false;
-  std::int64_t anchor_ns_ = 0;
-  std::uint64_t done_ = 0;
-  double delta_rad_ = 0.0;
-};
-
-// Opens the rig once the run's configuration is known. Throws std::exception to refuse the run.
-std::unique_ptr<RigIo> make_rig_io(const hil::RunConfig& config) {
-  // A lab: return std::make_unique<MyServoRigIo>(/* device, calibration */);
-  return std::make_unique<SimulatedAircraftIo>(
-      hil::common::parse_scenario(config.scenario_toml(), "run configuration"), config.dt_ns());
-}
-// ================================== end of FILL THIS IN =========================================
-
-// The lifecycle (idl/hil/ParticipantStatus.idl) as an explicit state machine: each event moves the
-// state only from the states listed, so a READY that comes late never overwrites RUNNING, and
-// nothing leaves FINISHED or ERROR. Events come from DDS listener threads and the main thread.
-enum class Event { kMatched, kStart, kPause, kResume };
+// The lifecycle (idl/hil/ParticipantStatus.idl): the testbench's own state machine
+// (hil/common/lifecycle.hpp, the one every participant uses), so a READY that comes late never
+// overwrites RUNNING and nothing leaves FINISHED or ERROR; here with the status message, the exit
+// status and a wake-up for the heartbeat. Events come from DDS listener threads and the main
+// thread.
+using hil::common::LifecycleEvent;
 class Lifecycle {
  public:
-  bool on(Event event) {  // true if the state changed
+  bool on(LifecycleEvent event) {  // true if the state changed
     std::lock_guard<std::mutex> lock(mutex_);
-    const hil::LifecycleState s = state_;
-    if (event == Event::kMatched && s == hil::STATE_STARTING) set(hil::STATE_READY, "");
-    if (event == Event::kStart && (s == hil::STATE_STARTING || s == hil::STATE_READY)) {
-      t0_ns_ = monotonic_ns();  // the rig's own time starts here
-      set(hil::STATE_RUNNING, "");
-    }
-    if (event == Event::kPause && s == hil::STATE_RUNNING) set(hil::STATE_PAUSED, "");
-    if (event == Event::kResume && s == hil::STATE_PAUSED) set(hil::STATE_RUNNING, "");
-    return state_ != s;
+    const bool starts = event == LifecycleEvent::kStarted && !machine_.started();
+    if (!machine_.apply(event).changed()) return false;
+    if (starts) t0_ns_ = monotonic_ns();  // the rig's own time starts here
+    set("");
+    return true;
   }
   // While STARTING, the status message says what the rig waits for ("waiting for ...").
   void waiting_for(const std::string& what) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (state_ == hil::STATE_STARTING && message_ != what) set(state_, what);
+    if (state_locked() == hil::STATE_STARTING && message_ != what) set(what);
   }
   // Ends the run (once): FINISHED with exit status 0, else ERROR with the reason.
   void end(int exit_status, const std::string& why) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (state_ == hil::STATE_FINISHED || state_ == hil::STATE_ERROR) return;
+    if (machine_.ended()) return;
+    machine_.apply(exit_status == 0 ? LifecycleEvent::kStopped : LifecycleEvent::kFailed);
     exit_status_ = exit_status;
-    set(exit_status == 0 ? hil::STATE_FINISHED : hil::STATE_ERROR, why);
+    set(why);
   }
   // Waits (bounded) for a change after `seen` (a count of changes); returns the count now.
   std::uint64_t wait_change(std::uint64_t seen, std::chrono::milliseconds timeout) {
@@ -179,18 +111,24 @@ class Lifecycle {
     changed_.wait_for(lock, timeout, [&] { return changes_ != seen; });
     return changes_;
   }
-  hil::LifecycleState state() const { return get(&Lifecycle::state_); }
+  hil::LifecycleState state() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return state_locked();
+  }
   bool ended() const {
-    const hil::LifecycleState s = state();
-    return s == hil::STATE_FINISHED || s == hil::STATE_ERROR;
+    std::lock_guard<std::mutex> lock(mutex_);
+    return machine_.ended();
   }
   std::string message() const { return get(&Lifecycle::message_); }
   int exit_status() const { return get(&Lifecycle::exit_status_); }
   std::int64_t t0_ns() const { return get(&Lifecycle::t0_ns_); }
 
  private:
-  void set(hil::LifecycleState state, const std::string& message) {
-    state_ = state;
+  // LifecyclePhase has the order of the IDL's LifecycleState (STATE_STARTING = 0 ... STATE_ERROR).
+  hil::LifecycleState state_locked() const {
+    return static_cast<hil::LifecycleState>(machine_.phase());
+  }
+  void set(const std::string& message) {
     message_ = message.substr(0, 511);  // ParticipantStatus.message is a string<512>
     ++changes_;
     changed_.notify_all();  // the heartbeat thread publishes it at once
@@ -202,7 +140,7 @@ class Lifecycle {
   }
   mutable std::mutex mutex_;
   std::condition_variable changed_;
-  hil::LifecycleState state_ = hil::STATE_STARTING;
+  hil::common::Lifecycle machine_;
   std::string message_;
   int exit_status_ = 0;
   std::int64_t t0_ns_ = 0;
@@ -354,7 +292,7 @@ class PlantRig {
       refusal = "dt_ns " + std::to_string(config.dt_ns()) + " is not positive";
     } else {
       try {
-        io_ = make_rig_io(config);
+        io_ = rig::make_rig_io(config);
       } catch (const std::exception& e) {
         refusal = std::string("the rig's I/O: ") + e.what();
       }
@@ -365,6 +303,7 @@ class PlantRig {
       return false;
     }
     config_ = config;
+    life_.on(LifecycleEvent::kConfigured);
     config_dt_ns_.store(config.dt_ns());
     clock_seen_ns_.store(monotonic_ns());  // the clock just spoke: the watch starts now
     run_id_.store(config.run_id());
@@ -391,7 +330,7 @@ class PlantRig {
       const bool actuator = output_reader_.matched_count() >= 1 &&
                             roles_.pin(kActuator, run_id_.load(), monotonic_ns());
       if (consumer && actuator) {
-        if (life_.on(Event::kMatched)) log_->info("ready: endpoints matched");
+        if (life_.on(LifecycleEvent::kPeersMatched)) log_->info("ready: endpoints matched");
       } else {
         life_.waiting_for(std::string("waiting for ") +
                           (consumer ? "" : "a reliable reader of hil/plant/state") +
@@ -401,7 +340,7 @@ class PlantRig {
       // The clock says RUNNING about 1 ms before its tick 0; 100 ms later the tick was lost.
       const std::int64_t running_since = clock_running_ns_.load();
       if (running_since != 0 && monotonic_ns() - running_since > 100'000'000 &&
-          life_.on(Event::kStart)) {
+          life_.on(LifecycleEvent::kStarted)) {
         log_->warn("the clock has run for 100 ms, but its tick 0 never came: running");
       }
       seen = life_.wait_change(seen, 10ms);
@@ -411,17 +350,17 @@ class PlantRig {
 
   // 4. The periods: n at t0 + n dt of CLOCK_MONOTONIC (absolute deadlines), until the run ends.
   void run_periods() {
-    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // wake at the deadline, not up to 50 us later
+    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // wake at the deadline, not 50 us later
     log_->info("running: one period every {} ns", config_.dt_ns());
-    const std::int64_t t0 = life_.t0_ns(), dt_ns = config_.dt_ns();
+    const hil::common::protocol::PeriodClock clock{life_.t0_ns(), config_.dt_ns()};
     for (std::uint64_t n = 0; !life_.ended() && !interrupted();) {
-      sleep_until_ns(t0 + static_cast<std::int64_t>(n) * dt_ns);
+      sleep_until_ns(clock.deadline(n));
       if (life_.ended() || interrupted()) break;
       if (life_.state() == hil::STATE_RUNNING && !period(n)) break;  // PAUSED: nothing is sent
       // Deadlines already missed are skipped and counted, so n dt stays the rig's time since t0.
-      const auto next = static_cast<std::uint64_t>((monotonic_ns() - t0) / dt_ns) + 1;
-      if (next > n + 1) missed_.fetch_add(next - n - 1);
-      n = std::max(n + 1, next);
+      const auto next = clock.after(n, monotonic_ns());
+      missed_.fetch_add(next.missed);
+      n = next.n;
     }
   }
 
@@ -439,7 +378,7 @@ class PlantRig {
     }
     // 4b. The I/O: the elevator out (none before the first output arrives), the state in.
     if (e.have) io_->write_elevator_rad(e.delta_rad);
-    const RigState x = io_->read_state();
+    const rig::RigState x = io_->read_state();
     if (!std::isfinite(x.gamma_rad) || !std::isfinite(x.theta_rad) || !std::isfinite(x.q_radps) ||
         std::fabs(x.gamma_rad) > kMaxAngleRad || std::fabs(x.theta_rad) > kMaxAngleRad) {
       life_.end(hil::common::kExitFailure,  // its consumers would reject it: say so, and stop
@@ -501,11 +440,13 @@ class PlantRig {
   void on_control(const hil::ClockTick& tick) {
     const std::uint64_t run = run_id_.load();
     if (run == 0 || tick.stamp().run_id() != run) return;
-    if (tick.kind() == hil::TICK_STEP && tick.stamp().step() == 0 && life_.on(Event::kStart)) {
+    if (tick.kind() == hil::TICK_STEP && tick.stamp().step() == 0 &&
+        life_.on(LifecycleEvent::kStarted)) {
       log_->info("tick 0: running");
     }
-    if (tick.kind() == hil::TICK_PAUSE && life_.on(Event::kPause)) log_->info("paused");
-    if (tick.kind() == hil::TICK_RESUME && life_.on(Event::kResume)) log_->info("resumed");
+    if (tick.kind() == hil::TICK_PAUSE && life_.on(LifecycleEvent::kPaused)) log_->info("paused");
+    if (tick.kind() == hil::TICK_RESUME && life_.on(LifecycleEvent::kResumed))
+      log_->info("resumed");
     if (tick.kind() == hil::TICK_STOP && tick.abort()) {
       life_.end(hil::common::kExitFailure, "the clock aborted the run");
     } else if (tick.kind() == hil::TICK_STOP) {
@@ -513,9 +454,8 @@ class PlantRig {
     }
   }
 
-  // 5. hil/participant/status (listener thread): the clock's heartbeat. Belt and braces: if
-  // TICK_STEP 0 was lost after all, the clock's own status (RUNNING, this run) starts the rig.
-  // Counted; logged in full once per writer and reason (a flood costs a counter, not a line).
+  // A rejected sample: counted; logged in full once per writer and reason (a flood costs a
+  // counter, not a line).
   void reject(const hdds::SampleInfo& info, hil::common::RejectReason reason,
               const std::string& why) {
     rejected_.fetch_add(1);
@@ -525,6 +465,8 @@ class PlantRig {
                hil::common::to_string(reason));
   }
 
+  // 5. hil/participant/status (listener thread): the clock's heartbeat. Belt and braces: if
+  // TICK_STEP 0 was lost after all, the clock's own status (RUNNING, this run) starts the rig.
   void on_status(const hil::ParticipantStatus& s, const hdds::SampleInfo& info) {
     // Who is who: a status names its participant's role (the clock, the actuator).
     roles_.observe(s.participant().to_string(), hdds::writer_prefix(info), s.pid(),
@@ -553,11 +495,9 @@ class PlantRig {
         publish_status();
         next = std::chrono::steady_clock::now() + 100ms;
       }
-      const std::int64_t silent_ns = monotonic_ns() - clock_seen_ns_.load();
-      if (run_id_.load() != 0 && silent_ns > 500'000'000) {
-        life_.end(hil::common::kExitFailure, "lost the clock: no heartbeat for " +
-                                                 std::to_string(silent_ns / 1'000'000) + " ms");
-      }
+      const std::string lost = hil::common::protocol::clock_lost(
+          clock_seen_ns_.load(), monotonic_ns(), 500'000'000, run_id_.load() != 0);
+      if (!lost.empty()) life_.end(hil::common::kExitFailure, lost);
     }
   }
 
@@ -614,8 +554,7 @@ class PlantRig {
   Elevator elevator_;
   std::atomic<std::int64_t> clock_seen_ns_{0};     // CLOCK_MONOTONIC of the clock's last heartbeat
   std::atomic<std::int64_t> clock_running_ns_{0};  // when its status first said RUNNING, this run
-  // Who holds the roles whose samples the rig takes (clock, actuator), and what it rejected.
-  hil::common::RoleBook roles_{500'000'000};
+  hil::common::RoleBook roles_{500'000'000};  // who holds the roles the rig hears (clock, actuator)
   hil::common::RejectionLog rejections_;
   std::map<hil::common::GuidPrefix, hil::RunConfig> pending_;  // configurations by writer
   hdds::Participant participant_;  // owns every entity: deleted last, no /dev/shm files left
@@ -628,9 +567,8 @@ class PlantRig {
   hil::ParticipantStatus status_;
   std::atomic<bool> stop_{false};
   std::thread heartbeat_;
-  // The period loop's own (main thread only).
-  hil::RunConfig config_;
-  std::unique_ptr<RigIo> io_;
+  hil::RunConfig config_;  // the period loop's own (main thread only), as io_
+  std::unique_ptr<rig::RigIo> io_;
 };
 
 }  // namespace
