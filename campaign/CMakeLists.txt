@@ -5,7 +5,7 @@ add_library(hil_campaign_core STATIC src/campaign.cpp src/distribution.cpp src/b
 target_include_directories(hil_campaign_core PUBLIC include)
 target_link_libraries(hil_campaign_core
   PUBLIC hil::scenario hil::record nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus hil::warnings)
+  PRIVATE hil::text tomlplusplus::tomlplusplus hil::warnings)
 add_library(hil::campaign_core ALIAS hil_campaign_core)
 target_sources(hil_campaign_core PRIVATE src/results.cpp)
 

@@ -9,7 +9,8 @@
 #   hil_step     — header-only: t_k from integer ns and the link delay line (hil/common/step.hpp), shared
 #                  by hil-sim, the nodes, the recorder and the Cyclone plant (no DDS)
 #   hil_text     — header-only text helpers (hil/common/text.hpp: XML/HTML escaping), shared by the
-#                  monitor's report and the Cyclone plant's configuration
+#                  monitor's report and the Cyclone plant's configuration; the names of an enum's
+#                  values as a table (hil/common/enum_names.hpp)
 # The topic and participant names are in hil/common/names.hpp. The scenario (hil_scenario) is in
 # scenario/, the run folder (hil_record) in recorder/, the node runtime (hil_node) in
 # participants/framework/.

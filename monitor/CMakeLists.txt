@@ -5,7 +5,7 @@
 #   hil-monitor          list, echo, hz, watch, record, serve, report
 add_library(hil_monitor_format STATIC src/format.cpp)
 target_include_directories(hil_monitor_format PUBLIC include)
-target_link_libraries(hil_monitor_format PUBLIC hil::node spdlog::spdlog PRIVATE hil::warnings)
+target_link_libraries(hil_monitor_format PUBLIC hil::node spdlog::spdlog PRIVATE hil::text hil::warnings)
 add_library(hil::monitor_format ALIAS hil_monitor_format)
 
 add_library(hil_monitor_metrics STATIC src/loop_metrics.cpp)

@@ -3,7 +3,7 @@
 # header-only: the standard library and the topic names), for code that reads the columns.
 add_library(hil_record_fields INTERFACE)
 target_include_directories(hil_record_fields INTERFACE include)
-target_link_libraries(hil_record_fields INTERFACE hil::step)  # hil/common/names.hpp: the topics
+target_link_libraries(hil_record_fields INTERFACE hil::step hil::text)  # names.hpp, enum_names.hpp
 add_library(hil::record_fields ALIAS hil_record_fields)
 
 add_library(hil_record STATIC src/run_record.cpp)

@@ -13,5 +13,5 @@ add_library(hil_scenario STATIC
 target_include_directories(hil_scenario PUBLIC include)
 target_link_libraries(hil_scenario
   PUBLIC hil::plant_core hil::actuator_core hil::controller_core
-  PRIVATE tomlplusplus::tomlplusplus hil::warnings)
+  PRIVATE hil::text tomlplusplus::tomlplusplus hil::warnings)
 add_library(hil::scenario ALIAS hil_scenario)

@@ -162,9 +162,9 @@ std::vector<std::string> relay_arguments(const Options& options, const std::stri
   return args;
 }
 
-// The clock's ticker settings (participants/clock/clock_main.cpp, run_ticker), on the calling
-// thread: 1 ns timer slack, and with --rt-priority SCHED_FIFO and mlockall. A refusal is reported,
-// not fatal, as the clock does.
+// The clock's ticker settings (participants/clock/clock_main.cpp, run_ticker), on the
+// calling thread: 1 ns timer slack, and with --rt-priority SCHED_FIFO and mlockall. A refusal is
+// reported, not fatal, as the clock does.
 void configure_ticker_thread(const Options& options, const std::shared_ptr<spdlog::logger>& log) {
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (options.rt_priority <= 0) return;
@@ -363,30 +363,25 @@ int main(int argc, char** argv) {
   hil::common::add_common_options(app, options.common,
                                   hil::common::kDdsOptions | hil::common::kLogOptions);
   hdds::add_transport_extra_options(app, options.extras);
-  app.add_option("--role", options.role, "head (spawns and reaps both relays) or relay")
-      ->check(CLI::IsMember({"head", "relay"}))
-      ->capture_default_str();
-  app.add_option("--stage", options.stage, "relay: b (ab -> bc) or c (bc -> ca)")
-      ->check(CLI::IsMember({"b", "c"}))
-      ->capture_default_str();
-  app.add_option("--duration-s", options.duration_s, "how long the head ticks")
-      ->check(CLI::Range(0.01, 3600.0))
-      ->capture_default_str();
-  app.add_option("--rate-hz", options.rate_hz, "tick rate")
-      ->check(CLI::Range(1.0, 10000.0))
-      ->capture_default_str();
+  hil::common::add_checked_option(app, "--role", options.role,
+                                  "head (spawns and reaps both relays) or relay",
+                                  CLI::IsMember({"head", "relay"}));
+  hil::common::add_checked_option(app, "--stage", options.stage,
+                                  "relay: b (ab -> bc) or c (bc -> ca)", CLI::IsMember({"b", "c"}));
+  hil::common::add_checked_option(app, "--duration-s", options.duration_s,
+                                  "how long the head ticks", CLI::Range(0.01, 3600.0));
+  hil::common::add_checked_option(app, "--rate-hz", options.rate_hz, "tick rate",
+                                  CLI::Range(1.0, 10000.0));
   app.add_option("--rt-priority", options.rt_priority, "head's ticker: SCHED_FIFO priority")
       ->check(CLI::Range(0, 99));
   app.add_option("--spin-us", options.spin_us,
                  "head's ticker: sleep until this long before the deadline, then spin")
       ->check(CLI::Range(0, 100000));
-  app.add_option("--match-timeout-ms", options.match_timeout_ms, "wait for the chain to match")
-      ->check(CLI::Range(1, 600000))
-      ->capture_default_str();
-  app.add_option("--idle-timeout-ms", options.idle_timeout_ms,
-                 "relay: exit after this long without a sample")
-      ->check(CLI::Range(1, 3600000))
-      ->capture_default_str();
+  hil::common::add_checked_option(app, "--match-timeout-ms", options.match_timeout_ms,
+                                  "wait for the chain to match", CLI::Range(1, 600000));
+  hil::common::add_checked_option(app, "--idle-timeout-ms", options.idle_timeout_ms,
+                                  "relay: exit after this long without a sample",
+                                  CLI::Range(1, 3600000));
   app.add_option("--json", options.json, "head: also write the results to this JSON file");
   if (const int status = hil::common::parse_command_line(app, argc, argv); status >= 0) {
     return status;

@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include "hil/campaign/bound.hpp"
+#include "hil/common/enum_names.hpp"
 #include "hil/recorder/run_record.hpp"
 
 namespace hil::campaign {
@@ -374,19 +375,12 @@ class Parser {
 }  // namespace
 
 const char* op_name(Op op) {
-  switch (op) {
-    case Op::kLessEqual:
-      return "<=";
-    case Op::kLess:
-      return "<";
-    case Op::kGreaterEqual:
-      return ">=";
-    case Op::kGreater:
-      return ">";
-    case Op::kEqual:
-      return "==";
-  }
-  return "?";
+  static constexpr common::EnumName<Op> kNames[] = {{Op::kLessEqual, "<="},
+                                                    {Op::kLess, "<"},
+                                                    {Op::kGreaterEqual, ">="},
+                                                    {Op::kGreater, ">"},
+                                                    {Op::kEqual, "=="}};
+  return common::name_of(op, kNames, "?");
 }
 
 std::string Criterion::describe() const {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "hil/common/enum_names.hpp"
+
 namespace hil::campaign {
 
 namespace {
@@ -10,17 +12,12 @@ constexpr double kPi = 3.14159265358979323846;
 }
 
 const char* kind_name(DistributionKind kind) {
-  switch (kind) {
-    case DistributionKind::kUniform:
-      return "uniform";
-    case DistributionKind::kNormal:
-      return "normal";
-    case DistributionKind::kTruncatedNormal:
-      return "truncated_normal";
-    case DistributionKind::kRelative:
-      return "relative";
-  }
-  return "?";
+  static constexpr common::EnumName<DistributionKind> kNames[] = {
+      {DistributionKind::kUniform, "uniform"},
+      {DistributionKind::kNormal, "normal"},
+      {DistributionKind::kTruncatedNormal, "truncated_normal"},
+      {DistributionKind::kRelative, "relative"}};
+  return common::name_of(kind, kNames, "?");
 }
 
 std::uint64_t splitmix64(std::uint64_t x) {

@@ -1,5 +1,7 @@
 #include "hil/common/lifecycle.hpp"
 
+#include "hil/common/enum_names.hpp"
+
 namespace hil::common {
 
 namespace {
@@ -25,23 +27,12 @@ const char* to_string(LifecyclePhase phase) {
 }
 
 const char* to_string(LifecycleEvent event) {
-  switch (event) {
-    case LifecycleEvent::kConfigured:
-      return "configured";
-    case LifecycleEvent::kPeersMatched:
-      return "peers matched";
-    case LifecycleEvent::kStarted:
-      return "tick 0";
-    case LifecycleEvent::kPaused:
-      return "pause";
-    case LifecycleEvent::kResumed:
-      return "resume";
-    case LifecycleEvent::kStopped:
-      return "stop";
-    case LifecycleEvent::kFailed:
-      return "failure";
-  }
-  return "?";
+  static constexpr EnumName<LifecycleEvent> kNames[] = {
+      {LifecycleEvent::kConfigured, "configured"}, {LifecycleEvent::kPeersMatched, "peers matched"},
+      {LifecycleEvent::kStarted, "tick 0"},        {LifecycleEvent::kPaused, "pause"},
+      {LifecycleEvent::kResumed, "resume"},        {LifecycleEvent::kStopped, "stop"},
+      {LifecycleEvent::kFailed, "failure"}};
+  return name_of(event, kNames, "?");
 }
 
 Lifecycle::Transition Lifecycle::apply(LifecycleEvent event) {

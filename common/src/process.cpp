@@ -25,14 +25,11 @@ void add_common_options(CLI::App& app, CommonOptions& options, unsigned groups) 
   if ((groups & kDdsOptions) != 0u) {
     // 232 is the largest domain id whose RTPS port numbers stay below 65535 with the default
     // mapping.
-    app.add_option("--domain", options.domain_id, "DDS domain id")
-        ->check(CLI::Range(0, 232))
-        ->capture_default_str();
-    app.add_option("--transport", options.transport,
-                   "transport profile: loopback (shared memory + UDP on 127.0.0.1), lan, "
-                   "discovery-server")
-        ->check(CLI::IsMember({"loopback", "lan", "discovery-server"}))
-        ->capture_default_str();
+    add_checked_option(app, "--domain", options.domain_id, "DDS domain id", CLI::Range(0, 232));
+    add_checked_option(app, "--transport", options.transport,
+                       "transport profile: loopback (shared memory + UDP on 127.0.0.1), lan, "
+                       "discovery-server",
+                       CLI::IsMember({"loopback", "lan", "discovery-server"}));
     app.add_option("--interface", options.interface_address,
                    "lan profile: IPv4 address of the interface to use");
     app.add_option("--discovery-server", options.discovery_server,
@@ -40,9 +37,9 @@ void add_common_options(CLI::App& app, CommonOptions& options, unsigned groups) 
         ->capture_default_str();
   }
   if ((groups & kLogOptions) != 0u) {
-    app.add_option("--log-level", options.log_level, "log level")
-        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-        ->capture_default_str();
+    add_checked_option(
+        app, "--log-level", options.log_level, "log level",
+        CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
     app.add_option("--log-file", options.log_file, "also write the log to this file");
   }
   if ((groups & kScenarioOption) != 0u) {

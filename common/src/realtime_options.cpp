@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "hil/common/names.hpp"
+#include "hil/common/process.hpp"
 
 namespace hil::common {
 
@@ -64,11 +65,10 @@ bool RealtimeOptions::stale_hard(const std::string& participant) const {
 }
 
 void add_realtime_options(CLI::App& app, RealtimeOptions& options) {
-  app.add_option("--mode", options.mode,
-                 "lockstep: tick k after every ack of k-1 (virtual time); realtime: tick k at "
-                 "t0 + k dt of the wall clock, overruns counted (docs/realtime.md)")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))
-      ->capture_default_str();
+  add_checked_option(app, "--mode", options.mode,
+                     "lockstep: tick k after every ack of k-1 (virtual time); realtime: tick k at "
+                     "t0 + k dt of the wall clock, overruns counted (docs/realtime.md)",
+                     CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--overrun", options.overrun_policies,
                  "real-time mode: NAME=soft (counted, the run goes on; the default), NAME=hard "
                  "(the first overrun aborts the run naming it) or NAME=hard:N (N consecutive "
@@ -83,15 +83,14 @@ void add_realtime_options(CLI::App& app, RealtimeOptions& options) {
                  "real-time mode: this participant is a rig outside the barrier on its own wall "
                  "clock; its consumers use its latest sample (repeatable)")
       ->check(CLI::IsMember({names::kPlant, names::kActuator, names::kController}));
-  app.add_option("--rt-priority", options.rt_priority,
-                 "real-time mode: SCHED_FIFO priority of the clock's ticker (0 = normal)")
-      ->check(CLI::Range(0, 99))
-      ->capture_default_str();
-  app.add_option("--spin-us", options.spin_us,
-                 "real-time mode: the clock's ticker sleeps until this long before each deadline "
-                 "and spins the rest (0 = sleep only)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
+  add_checked_option(app, "--rt-priority", options.rt_priority,
+                     "real-time mode: SCHED_FIFO priority of the clock's ticker (0 = normal)",
+                     CLI::Range(0, 99));
+  add_checked_option(
+      app, "--spin-us", options.spin_us,
+      "real-time mode: the clock's ticker sleeps until this long before each deadline "
+      "and spins the rest (0 = sleep only)",
+      CLI::Range(0, 100000));
 }
 
 std::string check_realtime_options(const RealtimeOptions& options, bool rtf_given) {

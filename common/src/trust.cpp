@@ -1,5 +1,7 @@
 #include "hil/common/trust.hpp"
 
+#include "hil/common/enum_names.hpp"
+
 #include <algorithm>
 #include <cstdio>
 
@@ -118,21 +120,14 @@ std::optional<RoleClaim> RoleBook::pinned(const std::string& role) const {
 }
 
 const char* to_string(RejectReason reason) {
-  switch (reason) {
-    case RejectReason::kForeignWriter:
-      return "foreign_writer";
-    case RejectReason::kOtherRun:
-      return "other_run";
-    case RejectReason::kStep:
-      return "step";
-    case RejectReason::kValue:
-      return "value";
-    case RejectReason::kDuplicate:
-      return "duplicate";
-    case RejectReason::kCount:
-      break;
-  }
-  return "?";
+  static constexpr EnumName<RejectReason> kNames[] = {
+      {RejectReason::kForeignWriter, "foreign_writer"},
+      {RejectReason::kOtherRun, "other_run"},
+      {RejectReason::kStep, "step"},
+      {RejectReason::kValue, "value"},
+      {RejectReason::kDuplicate, "duplicate"}};
+  static_assert(sizeof kNames / sizeof kNames[0] == kRejectReasons, "a name for every reason");
+  return name_of(reason, kNames, "?");
 }
 
 bool RejectionLog::count(const char* topic, const Writer& writer, RejectReason reason) noexcept {

@@ -47,20 +47,18 @@ CLI::Option* add_run_options(CLI::App& app, RunOptions& opt, const std::string& 
   app.add_flag("--no-figures", opt.no_figures, "skip the gnuplot figures");
   app.add_flag("--quiet,-q", opt.quiet, "only warnings, errors and the summary");
   app.add_flag("--progress", opt.progress, "show progress even if stderr is not a terminal");
-  app.add_option("--log-level", opt.log_level, "log level of every process")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
-  app.add_option("--wait-timeout-s", opt.wait_timeout_s,
-                 "how long the clock waits for every participant to be READY")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->capture_default_str();
-  app.add_option("--step-timeout-s", opt.step_timeout_s,
-                 "a step not acknowledged within this ends the run")
-      ->check(CLI::Range(0.01, 3600.0))
-      ->capture_default_str();
-  app.add_option("--transport", opt.transport, "transport profile of every process")
-      ->check(CLI::IsMember({"loopback", "lan", "discovery-server"}))
-      ->capture_default_str();
+  common::add_checked_option(
+      app, "--log-level", opt.log_level, "log level of every process",
+      CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  common::add_checked_option(app, "--wait-timeout-s", opt.wait_timeout_s,
+                             "how long the clock waits for every participant to be READY",
+                             CLI::Range(0.1, 3600.0));
+  common::add_checked_option(app, "--step-timeout-s", opt.step_timeout_s,
+                             "a step not acknowledged within this ends the run",
+                             CLI::Range(0.01, 3600.0));
+  common::add_checked_option(app, "--transport", opt.transport,
+                             "transport profile of every process",
+                             CLI::IsMember({"loopback", "lan", "discovery-server"}));
   app.add_option("--interface", opt.interface_address,
                  "lan and discovery-server profiles: IPv4 address of this machine's interface "
                  "(used by the clock, the recorder and every node hil-run starts)");
@@ -81,14 +79,13 @@ CLI::Option* add_run_options(CLI::App& app, RunOptions& opt, const std::string& 
   app.add_flag("--dashboard", opt.dashboard,
                "serve the live dashboard (hil-monitor serve) on 127.0.0.1 during the run; its "
                "address is printed and logged");
-  app.add_option("--dashboard-port", opt.dashboard_port, "the dashboard's port (0 = a free one)")
-      ->check(CLI::Range(0, 65535))
-      ->capture_default_str();
-  app.add_option("--dashboard-linger-s", opt.dashboard_linger_s,
-                 "keep the dashboard up this long after the run, to look at its end (Ctrl-C ends "
-                 "it sooner)")
-      ->check(CLI::Range(0.0, 3600.0))
-      ->capture_default_str();
+  common::add_checked_option(app, "--dashboard-port", opt.dashboard_port,
+                             "the dashboard's port (0 = a free one)", CLI::Range(0, 65535));
+  common::add_checked_option(
+      app, "--dashboard-linger-s", opt.dashboard_linger_s,
+      "keep the dashboard up this long after the run, to look at its end (Ctrl-C ends "
+      "it sooner)",
+      CLI::Range(0.0, 3600.0));
   return rtf_option;
 }
 

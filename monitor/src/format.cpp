@@ -2,6 +2,7 @@
 
 #include <spdlog/fmt/fmt.h>
 
+#include "hil/common/enum_names.hpp"
 #include "hil/framework/node.hpp"
 
 namespace hil::monitor {
@@ -11,17 +12,11 @@ std::string angle(const char* name, double rad) {
   return fmt::format("{} {:+.6f} rad ({:+.3f} deg)", name, rad, rad * kDegPerRad);
 }
 const char* tick_kind(hil::TickKind kind) {
-  switch (kind) {
-    case hil::TICK_STEP:
-      return "STEP";
-    case hil::TICK_PAUSE:
-      return "PAUSE";
-    case hil::TICK_RESUME:
-      return "RESUME";
-    case hil::TICK_STOP:
-      return "STOP";
-  }
-  return "?";
+  static constexpr common::EnumName<hil::TickKind> kNames[] = {{hil::TICK_STEP, "STEP"},
+                                                               {hil::TICK_PAUSE, "PAUSE"},
+                                                               {hil::TICK_RESUME, "RESUME"},
+                                                               {hil::TICK_STOP, "STOP"}};
+  return common::name_of(kind, kNames, "?");
 }
 }  // namespace
 

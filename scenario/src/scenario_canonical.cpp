@@ -20,19 +20,8 @@ void append_disturbances(std::ostringstream& out, const char* key,
                          const std::vector<plant::DisturbanceComponent>& list) {
   for (const auto& c : list) {
     out << "\n[[" << key << "]]\n";
-    switch (c.kind) {
-      case plant::DisturbanceComponent::Kind::kSinusoid:
-        out << "kind = \"sinusoid\"\n";
-        break;
-      case plant::DisturbanceComponent::Kind::kConstant:
-        out << "kind = \"constant\"\n";
-        break;
-      case plant::DisturbanceComponent::Kind::kStep:
-        out << "kind = \"step\"\n";
-        break;
-      case plant::DisturbanceComponent::Kind::kBandLimitedNoise:
-        out << "kind = \"noise\"\n";
-        break;
+    if (const char* kind = name_of(c.kind, kDisturbanceKindNames, nullptr)) {
+      out << "kind = \"" << kind << "\"\n";
     }
     out << "amplitude = " << format_real(c.amplitude)
         << "\nfrequency_radps = " << format_real(c.frequency_radps)

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/common/enum_names.hpp"
 #include "hil/scenario/scenario.hpp"
 
 namespace hil::common::scenario_detail {
@@ -58,6 +59,12 @@ inline const std::vector<std::string> kLaws = {"scheme1", "scheme2", "pid", "cfd
 // controller.cfdsc.inverse, in the order of controller::ActuatorInverse.
 inline const std::vector<std::string> kInverses = {"none", "dead_zone", "backlash"};
 inline const std::vector<std::string> kDisturbanceKinds = {"sinusoid", "constant", "step", "noise"};
+// The kinds of kDisturbanceKinds as values, for the reader and the canonical writer.
+inline constexpr EnumName<plant::DisturbanceComponent::Kind> kDisturbanceKindNames[] = {
+    {plant::DisturbanceComponent::Kind::kSinusoid, "sinusoid"},
+    {plant::DisturbanceComponent::Kind::kConstant, "constant"},
+    {plant::DisturbanceComponent::Kind::kStep, "step"},
+    {plant::DisturbanceComponent::Kind::kBandLimitedNoise, "noise"}};
 inline const std::vector<std::string> kElevatorSigns = {"nose-up-positive",
                                                         "trailing-edge-down-positive"};
 

@@ -218,10 +218,8 @@ class Reader {
         const std::string full = item + "." + sub;
         if (sub == "kind") {
           const std::string kind = member_of(value, full, kDisturbanceKinds);
-          c.kind = kind == "sinusoid"   ? plant::DisturbanceComponent::Kind::kSinusoid
-                   : kind == "constant" ? plant::DisturbanceComponent::Kind::kConstant
-                   : kind == "step"     ? plant::DisturbanceComponent::Kind::kStep
-                                        : plant::DisturbanceComponent::Kind::kBandLimitedNoise;
+          c.kind = value_of(kind, kDisturbanceKindNames,
+                            plant::DisturbanceComponent::Kind::kBandLimitedNoise);
           has_kind = true;
         } else if (sub == "seed" || sub == "noise_components") {
           const auto* i = value.as_integer();

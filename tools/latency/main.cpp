@@ -322,28 +322,24 @@ int main(int argc, char** argv) {
   hil::common::add_common_options(app, options.common,
                                   hil::common::kDdsOptions | hil::common::kLogOptions);
   hdds::add_transport_extra_options(app, options.extras);
-  app.add_option("--role", options.role, "ping, pong, or both (spawns its own pong process)")
-      ->check(CLI::IsMember({"ping", "pong", "both"}))
-      ->capture_default_str();
-  app.add_option("--mode", options.mode,
-                 "listener: pong replies in on_data_available, ping woken by a condition variable "
-                 "fed by the listener; waitset: both sides wait on a WaitSet")
-      ->check(CLI::IsMember({"listener", "waitset"}))
-      ->capture_default_str();
-  app.add_option("--samples", options.samples, "measured ping-pongs")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  hil::common::add_checked_option(app, "--role", options.role,
+                                  "ping, pong, or both (spawns its own pong process)",
+                                  CLI::IsMember({"ping", "pong", "both"}));
+  hil::common::add_checked_option(
+      app, "--mode", options.mode,
+      "listener: pong replies in on_data_available, ping woken by a condition variable "
+      "fed by the listener; waitset: both sides wait on a WaitSet",
+      CLI::IsMember({"listener", "waitset"}));
+  hil::common::add_checked_option(app, "--samples", options.samples, "measured ping-pongs",
+                                  CLI::PositiveNumber);
   app.add_option("--warmup", options.warmup, "ping-pongs before measuring")->capture_default_str();
-  app.add_option("--timeout-ms", options.timeout_ms, "wait for each pong, then count it lost")
-      ->check(CLI::Range(1, 60000))
-      ->capture_default_str();
-  app.add_option("--match-timeout-ms", options.match_timeout_ms, "wait for the peer to match")
-      ->check(CLI::Range(1, 600000))
-      ->capture_default_str();
-  app.add_option("--idle-timeout-ms", options.idle_timeout_ms,
-                 "pong: exit after this long without a ping")
-      ->check(CLI::Range(1, 3600000))
-      ->capture_default_str();
+  hil::common::add_checked_option(app, "--timeout-ms", options.timeout_ms,
+                                  "wait for each pong, then count it lost", CLI::Range(1, 60000));
+  hil::common::add_checked_option(app, "--match-timeout-ms", options.match_timeout_ms,
+                                  "wait for the peer to match", CLI::Range(1, 600000));
+  hil::common::add_checked_option(app, "--idle-timeout-ms", options.idle_timeout_ms,
+                                  "pong: exit after this long without a ping",
+                                  CLI::Range(1, 3600000));
   app.add_flag("--no-data-sharing", options.no_data_sharing,
                "loopback with shared memory: samples over the SHM transport, not data-sharing");
   app.add_option("--json", options.json, "also write the results to this JSON file");

@@ -34,6 +34,14 @@ enum OptionGroup : unsigned {
 // Registers the chosen groups of common flags on `app`, with checked values.
 void add_common_options(CLI::App& app, CommonOptions& options, unsigned groups = kAllOptions);
 
+// Registers the option `name` on `app`: its value checked by `check` (CLI::Range, CLI::IsMember,
+// ...), its default shown by --help.
+template <typename T>
+CLI::Option* add_checked_option(CLI::App& app, const std::string& name, T& value,
+                                const std::string& help, const CLI::Validator& check) {
+  return app.add_option(name, value, help)->check(check)->capture_default_str();
+}
+
 // Parses argv with CLI11 and returns the process exit status to use if parsing ended the program
 // (--help: 0; a bad flag: 2, after a message naming it), or -1 to go on.
 int parse_command_line(CLI::App& app, int argc, char** argv);

@@ -31,6 +31,7 @@
 #include <string_view>
 #include <type_traits>
 
+#include "hil/common/enum_names.hpp"
 #include "hil/common/names.hpp"
 
 // clang-format off
@@ -79,17 +80,11 @@ enum class RecordSource { kStamp, kPlantState, kActuatorOutput, kDiagnostics };
 
 // The topic of a source; "" for the stamp (every sample of the step carries it).
 constexpr const char* source_topic(RecordSource source) {
-  switch (source) {
-    case RecordSource::kPlantState:
-      return topics::kPlantState;
-    case RecordSource::kActuatorOutput:
-      return topics::kActuatorOutput;
-    case RecordSource::kDiagnostics:
-      return topics::kDiagnostics;
-    case RecordSource::kStamp:
-      break;
-  }
-  return "";
+  constexpr common::EnumName<RecordSource> kTopics[] = {
+      {RecordSource::kPlantState, topics::kPlantState},
+      {RecordSource::kActuatorOutput, topics::kActuatorOutput},
+      {RecordSource::kDiagnostics, topics::kDiagnostics}};
+  return common::name_of(source, kTopics, "");
 }
 
 // One line of the table as data.
