@@ -9,7 +9,7 @@ target_include_directories(hil_node_options INTERFACE options/include)
 target_link_libraries(hil_node_options INTERFACE hil::dds hil::process)
 add_library(hil::node_options ALIAS hil_node_options)
 
-add_library(hil_node STATIC src/node.cpp src/step_input.cpp src/participant_host.cpp src/mock_rig.cpp)
+add_library(hil_node STATIC src/node.cpp src/node_status.cpp src/node_free_running.cpp src/step_input.cpp src/participant_host.cpp src/mock_rig.cpp)
 target_include_directories(hil_node PUBLIC include)
 target_link_libraries(hil_node PUBLIC hil::node_options hil::dds hil::protocol hil::scenario
                       PRIVATE hil::warnings)

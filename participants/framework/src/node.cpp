@@ -1,8 +1,10 @@
+// The node runtime (node.hpp): the configuration handshake, the peers, the lifecycle, the ticks,
+// the acknowledgements and the end of a run. Its status side is node_status.cpp, its free-running
+// side node_free_running.cpp.
 #include "hil/framework/node.hpp"
 
-#include <sys/prctl.h>
-#include <time.h>
 #include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -16,128 +18,6 @@
 #include "hil/common/dds/transport.hpp"
 
 namespace hil::common {
-
-namespace {
-
-std::string host_name() {
-  char buffer[256] = {};
-  if (gethostname(buffer, sizeof buffer - 1) != 0) return "unknown";
-  return buffer;
-}
-
-}  // namespace
-
-hil::TimingSummary to_idl(const TimingStats& stats) {
-  hil::TimingSummary out;
-  out.count(stats.count);
-  out.p50_ns(stats.p50_ns);
-  out.p99_ns(stats.p99_ns);
-  out.max_ns(stats.max_ns);
-  for (std::size_t i = 0; i < kCoarseBins; ++i) out.histogram()[i] = stats.coarse[i];
-  return out;
-}
-
-void add_node_options(CLI::App& app, NodeOptions& options) {
-  add_common_options(app, options.common, kAllOptions);
-  dds::add_transport_extra_options(app, options.transport_extras);
-  app.add_option("--config-timeout-s", options.config_timeout_s,
-                 "how long to wait for the run configuration")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->capture_default_str();
-}
-
-StatusPublisher::StatusPublisher(dds::Participant& participant, const std::string& name,
-                                 std::chrono::milliseconds period,
-                                 std::function<void(hil::ParticipantStatus&)> fill,
-                                 std::function<void()> every_10ms)
-    : period_(period), fill_(std::move(fill)), every_10ms_(std::move(every_10ms)) {
-  writer_ = participant.make_writer<hil::ParticipantStatus, hil::ParticipantStatusPubSubType>(
-      topics::kStatus, dds::status_qos());
-  status_.participant(name);
-  status_.host(host_name());
-  status_.pid(static_cast<std::int32_t>(getpid()));
-  status_.state(hil::STATE_STARTING);
-  status_.mode(hil::MODE_LOCKSTEP);
-}
-
-StatusPublisher::~StatusPublisher() {
-  stop();
-}
-
-void StatusPublisher::start() {
-  if (!thread_.joinable()) thread_ = std::thread([this] { loop(); });
-}
-
-void StatusPublisher::stop() {
-  stop_.store(true);
-  if (thread_.joinable()) thread_.join();
-}
-
-bool StatusPublisher::set_state(hil::LifecycleState state, const std::string& message) {
-  if (!update_state(state, message)) return false;
-  publish();
-  return true;
-}
-
-bool StatusPublisher::update_state(hil::LifecycleState state, const std::string& message) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (status_.state() == state && status_.message().to_string() == message) return false;
-  status_.state(state);
-  status_.message(message.substr(0, 511));  // ParticipantStatus.message is a string<512>
-  return true;
-}
-
-hil::LifecycleState StatusPublisher::state() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return status_.state();
-}
-
-void StatusPublisher::publish() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (fill_) fill_(status_);
-  status_.heartbeat(status_.heartbeat() + 1);
-  status_.wall_time_ns(monotonic_ns());
-  writer_.write(status_);
-}
-
-void StatusPublisher::wait_delivered(std::chrono::milliseconds timeout) {
-  writer_.wait_for_acknowledgments(timeout);
-}
-
-void StatusPublisher::loop() {
-  while (!stop_.load()) {
-    // The watchdog first: a write can block (a dead peer's shared-memory port).
-    if (every_10ms_) every_10ms_();
-    publish();
-    const auto deadline = std::chrono::steady_clock::now() + period_;
-    while (!stop_.load() && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      if (every_10ms_) every_10ms_();
-    }
-  }
-}
-
-void fill_rejections(hil::ParticipantStatus& status, const RejectionLog& rejections) {
-  const auto counts = rejections.by_reason();
-  status.rejected_by_reason().clear();
-  for (std::size_t i = 0; i < counts.size(); ++i) {
-    if (counts[i] == 0) continue;
-    hil::RejectionCount count;
-    count.reason(to_string(static_cast<RejectReason>(i)));
-    count.count(counts[i]);
-    status.rejected_by_reason().push_back(count);
-  }
-  // Samples that never became data (they did not deserialize): counted by the type support.
-  const std::uint64_t undecodable = dds::undecodable_samples();
-  if (undecodable > 0 && status.rejected_by_reason().size() < 8) {
-    hil::RejectionCount count;
-    count.reason("undecodable");
-    count.count(undecodable);
-    status.rejected_by_reason().push_back(count);
-  }
-  status.rejected_samples(rejections.total() + undecodable);
-  status.foreign_writers(rejections.foreign_writers());
-}
 
 NodeRuntime::NodeRuntime(std::string name, const NodeOptions& options,
                          std::shared_ptr<spdlog::logger> log, NodeTiming timing)
@@ -271,42 +151,6 @@ void NodeRuntime::wait_status_delivered(std::chrono::milliseconds timeout) {
   status_->wait_delivered(timeout);
 }
 
-hil::LifecycleState to_idl_state(LifecyclePhase phase) {
-  switch (phase) {
-    case LifecyclePhase::kStarting:
-      return hil::STATE_STARTING;
-    case LifecyclePhase::kReady:
-      return hil::STATE_READY;
-    case LifecyclePhase::kRunning:
-      return hil::STATE_RUNNING;
-    case LifecyclePhase::kPaused:
-      return hil::STATE_PAUSED;
-    case LifecyclePhase::kFinished:
-      return hil::STATE_FINISHED;
-    case LifecyclePhase::kError:
-      return hil::STATE_ERROR;
-  }
-  return hil::STATE_ERROR;
-}
-
-LifecyclePhase to_phase(hil::LifecycleState state) {
-  switch (state) {
-    case hil::STATE_STARTING:
-      return LifecyclePhase::kStarting;
-    case hil::STATE_READY:
-      return LifecyclePhase::kReady;
-    case hil::STATE_RUNNING:
-      return LifecyclePhase::kRunning;
-    case hil::STATE_PAUSED:
-      return LifecyclePhase::kPaused;
-    case hil::STATE_FINISHED:
-      return LifecyclePhase::kFinished;
-    case hil::STATE_ERROR:
-      return LifecyclePhase::kError;
-  }
-  return LifecyclePhase::kError;  // a value no IDL state has (a foreign writer): not usable
-}
-
 Lifecycle::Transition NodeRuntime::apply(LifecycleEvent event, const std::string& message) {
   Lifecycle::Transition t{};
   bool publish = false;
@@ -399,36 +243,6 @@ void NodeRuntime::wait_for_peers() {
     }
   }
   apply(LifecycleEvent::kPeersMatched);
-}
-
-void NodeRuntime::watch_latest_input(const char* topic, const std::string& writer,
-                                     double max_age_periods, double silence_s) {
-  input_watchdog_.arm(
-      topic, writer,
-      static_cast<std::int64_t>(max_age_periods * static_cast<double>(run_config_.dt_ns())),
-      static_cast<std::int64_t>(silence_s * 1e9));
-  log_->info("watchdog: {} from {}: stale beyond {} us, silence beyond {} ms fails the run", topic,
-             writer, input_watchdog_.max_age_ns() / 1000, input_watchdog_.silence_ns() / 1'000'000);
-}
-
-void NodeRuntime::latest_input_arrived(std::int64_t arrival_ns) {
-  input_watchdog_.arrived(arrival_ns);
-}
-
-void NodeRuntime::latest_input_used(std::int64_t arrival_ns, std::int64_t now_ns) {
-  const protocol::LatestInputWatchdog::Use use = input_watchdog_.used(arrival_ns, now_ns);
-  input_age_.add(use.age_ns);
-  if (use.publish_now) status_->publish();
-  if (use.log) log_->warn("{}", input_watchdog_.stale_message(use));
-}
-
-void NodeRuntime::check_latest_input() {
-  // A rig that stops publishing (frozen, dead, unplugged) while the run goes on: the run fails
-  // within watchdog.rig_silence_s, naming it (protocol::LatestInputWatchdog).
-  if (!input_watchdog_.armed() || ended_.load()) return;
-  const std::string silent =
-      input_watchdog_.silence(monotonic_ns(), phase() == LifecyclePhase::kRunning);
-  if (!silent.empty()) fail(silent);
 }
 
 bool NodeRuntime::accept_writer(const char* topic, const dds::SampleInfo& info) noexcept {
@@ -566,56 +380,6 @@ const Scenario& NodeRuntime::accept_run_config() {
 
 dds::QosPreset NodeRuntime::data_qos() const {
   return dds::per_step_qos(realtime() ? kRealtimeDataDepth : dds::kDefaultPerStepDepth);
-}
-
-bool NodeRuntime::free_running(const std::string& participant) const {
-  for (const auto& who : run_config_.free_running()) {
-    if (who.to_string() == participant) return true;
-  }
-  return false;
-}
-
-void NodeRuntime::start_free_running(std::function<void(std::uint64_t n)> period) {
-  free_running_thread_ = std::thread([this, period = std::move(period)] {
-    prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);  // wake at the deadline, not up to 50 us later
-    const std::int64_t dt_ns = run_config_.dt_ns();
-    // The run starts with tick 0; the rig's own time starts there. (Not "state == RUNNING": the
-    // state can be PAUSED by then, and a test of the state raced a late READY once.)
-    while (!stop_free_running_.load() && !ended_.load() && !started()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    const protocol::PeriodClock clock{monotonic_ns(), dt_ns};
-    std::uint64_t n = 0;
-    while (!stop_free_running_.load() && !ended_.load()) {
-      const std::int64_t deadline = clock.deadline(n);
-      timespec ts{static_cast<time_t>(deadline / 1'000'000'000),
-                  static_cast<long>(deadline % 1'000'000'000)};
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-      }
-      if (stop_free_running_.load() || ended_.load()) break;
-      if (phase() == LifecyclePhase::kRunning) {
-        const auto start = monotonic_ns();
-        period(n);
-        const auto end = monotonic_ns();
-        compute_.add(end - start);
-        last_step_.store(n);
-        // Skip the deadlines already missed: n dt stays the rig's wall time since t0.
-        const protocol::PeriodClock::Next next = clock.after(n, end);
-        if (next.missed > 0) rig_overruns_.fetch_add(next.missed);
-        n = next.n;
-      } else {
-        ++n;  // paused: the rig's clock goes on, nothing is computed
-      }
-    }
-  });
-}
-
-bool NodeRuntime::accept_rig_stamp(const hil::StepStamp& stamp, const char* topic,
-                                   const dds::SampleInfo& info,
-                                   std::optional<std::uint64_t> last_step) {
-  return judge_stamp(protocol::check_rig_stamp({stamp.run_id(), stamp.step(), stamp.t_ns()},
-                                               run_id_.load(), last_step),
-                     topic, info);
 }
 
 void NodeRuntime::subscribe_ticks(std::function<void(const hil::ClockTick&)> on_tick,
