@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "hil/clock/clock_core.hpp"
+#include "hil/common/enum_names.hpp"
 #include "hil/framework/node.hpp"
 
 namespace {
@@ -51,17 +52,12 @@ struct ClockOptions {
 };
 
 hil::TickKind to_idl(TickKind kind) {
-  switch (kind) {
-    case TickKind::kStep:
-      return hil::TICK_STEP;
-    case TickKind::kPause:
-      return hil::TICK_PAUSE;
-    case TickKind::kResume:
-      return hil::TICK_RESUME;
-    case TickKind::kStop:
-      return hil::TICK_STOP;
-  }
-  return hil::TICK_STOP;
+  static constexpr hil::common::EnumName<TickKind, hil::TickKind> kKinds[] = {
+      {TickKind::kStep, hil::TICK_STEP},
+      {TickKind::kPause, hil::TICK_PAUSE},
+      {TickKind::kResume, hil::TICK_RESUME},
+      {TickKind::kStop, hil::TICK_STOP}};
+  return hil::common::name_of(kind, kKinds, hil::TICK_STOP);
 }
 
 // CLOCK_MONOTONIC and this process's signals.

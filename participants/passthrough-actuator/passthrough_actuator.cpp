@@ -12,8 +12,7 @@ namespace {
 
 using namespace hil::common;
 
-class PassThrough final
-    : public FeedthroughParticipant<hil::ActuatorCommand, hil::ActuatorOutput> {
+class PassThrough final : public FeedthroughParticipant<hil::ActuatorCommand, hil::ActuatorOutput> {
  public:
   explicit PassThrough(double neutral_rad) : neutral_rad_(neutral_rad) {}
 

@@ -7,21 +7,16 @@
 
 #include <spdlog/fmt/fmt.h>
 
+#include "hil/common/enum_names.hpp"
 #include "hil/framework/node.hpp"
 #include "judge_parts.hpp"
 
 namespace hil::rig_check {
 
 const char* to_string(Result result) {
-  switch (result) {
-    case Result::kPass:
-      return "PASS";
-    case Result::kFail:
-      return "FAIL";
-    case Result::kSkip:
-      return "SKIP";
-  }
-  return "?";
+  static constexpr hil::common::EnumName<Result> kNames[] = {
+      {Result::kPass, "PASS"}, {Result::kFail, "FAIL"}, {Result::kSkip, "SKIP"}};
+  return hil::common::name_of(result, kNames, "?");
 }
 
 std::vector<std::string> consumers_of(Role role) {

@@ -20,6 +20,7 @@
 #include "hil/ReferencePubSubTypes.h"
 #include "hil/RunConfigPubSubTypes.h"
 #include "hil/actuator/stages.hpp"
+#include "hil/common/enum_names.hpp"
 #include "hil/framework/node.hpp"
 #include "hil/monitor/observer.hpp"
 
@@ -33,15 +34,10 @@ namespace names = hil::common::names;
 using hil::common::monotonic_ns;
 
 const char* role_name(Role role) {
-  switch (role) {
-    case Role::kPlant:
-      return names::kPlant;
-    case Role::kActuator:
-      return names::kActuator;
-    case Role::kController:
-      return names::kController;
-  }
-  return "?";
+  static constexpr hil::common::EnumName<Role> kNames[] = {{Role::kPlant, names::kPlant},
+                                                           {Role::kActuator, names::kActuator},
+                                                           {Role::kController, names::kController}};
+  return hil::common::name_of(role, kNames, "?");
 }
 
 std::optional<Role> parse_role(const std::string& name) {
@@ -116,42 +112,30 @@ std::int64_t duration_ns(const eprosima::fastrtps::Duration_t& d) {
          static_cast<std::int64_t>(d.nanosec);
 }
 
+// The QoS kinds by the names of the DDS specification, for the report.
 const char* durability_name(fdds::DurabilityQosPolicyKind kind) {
-  switch (kind) {
-    case fdds::VOLATILE_DURABILITY_QOS:
-      return "VOLATILE";
-    case fdds::TRANSIENT_LOCAL_DURABILITY_QOS:
-      return "TRANSIENT_LOCAL";
-    case fdds::TRANSIENT_DURABILITY_QOS:
-      return "TRANSIENT";
-    case fdds::PERSISTENT_DURABILITY_QOS:
-      return "PERSISTENT";
-  }
-  return "?";
+  static constexpr hil::common::EnumName<fdds::DurabilityQosPolicyKind> kNames[] = {
+      {fdds::VOLATILE_DURABILITY_QOS, "VOLATILE"},
+      {fdds::TRANSIENT_LOCAL_DURABILITY_QOS, "TRANSIENT_LOCAL"},
+      {fdds::TRANSIENT_DURABILITY_QOS, "TRANSIENT"},
+      {fdds::PERSISTENT_DURABILITY_QOS, "PERSISTENT"}};
+  return hil::common::name_of(kind, kNames, "?");
 }
 
 const char* liveliness_name(fdds::LivelinessQosPolicyKind kind) {
-  switch (kind) {
-    case fdds::AUTOMATIC_LIVELINESS_QOS:
-      return "AUTOMATIC";
-    case fdds::MANUAL_BY_PARTICIPANT_LIVELINESS_QOS:
-      return "MANUAL_BY_PARTICIPANT";
-    case fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS:
-      return "MANUAL_BY_TOPIC";
-  }
-  return "?";
+  static constexpr hil::common::EnumName<fdds::LivelinessQosPolicyKind> kNames[] = {
+      {fdds::AUTOMATIC_LIVELINESS_QOS, "AUTOMATIC"},
+      {fdds::MANUAL_BY_PARTICIPANT_LIVELINESS_QOS, "MANUAL_BY_PARTICIPANT"},
+      {fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS, "MANUAL_BY_TOPIC"}};
+  return hil::common::name_of(kind, kNames, "?");
 }
 
 const char* representation_name(fdds::DataRepresentationId_t id) {
-  switch (id) {
-    case fdds::XML_DATA_REPRESENTATION:
-      return "XML";
-    case fdds::XCDR_DATA_REPRESENTATION:
-      return "XCDR1";
-    case fdds::XCDR2_DATA_REPRESENTATION:
-      return "XCDR2";
-  }
-  return "?";
+  static constexpr hil::common::EnumName<fdds::DataRepresentationId_t> kNames[] = {
+      {fdds::XML_DATA_REPRESENTATION, "XML"},
+      {fdds::XCDR_DATA_REPRESENTATION, "XCDR1"},
+      {fdds::XCDR2_DATA_REPRESENTATION, "XCDR2"}};
+  return hil::common::name_of(id, kNames, "?");
 }
 
 // Best effort (never waited for), an infinite requested lease (matches any offered lease: the

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "hil/common/enum_names.hpp"
+
 namespace hil::common::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -115,15 +117,10 @@ fdds::DataReaderQos reader_qos(const QosPreset& preset) {
 }
 
 std::string to_string(TopicClass topic_class) {
-  switch (topic_class) {
-    case TopicClass::kPerStep:
-      return "per-step";
-    case TopicClass::kDurable:
-      return "durable";
-    case TopicClass::kStatus:
-      return "status";
-  }
-  return "unknown";
+  static constexpr EnumName<TopicClass> kNames[] = {{TopicClass::kPerStep, "per-step"},
+                                                    {TopicClass::kDurable, "durable"},
+                                                    {TopicClass::kStatus, "status"}};
+  return name_of(topic_class, kNames, "unknown");
 }
 
 }  // namespace hil::common::dds

@@ -1,23 +1,17 @@
 #include "hil/common/protocol/step_schedule.hpp"
 
+#include "hil/common/enum_names.hpp"
 #include "hil/common/names.hpp"
 
 namespace hil::common::protocol {
 
 const char* to_string(StepMode mode) {
-  switch (mode) {
-    case StepMode::kOnInput:
-      return "on input";
-    case StepMode::kJoin:
-      return "join";
-    case StepMode::kQueueAhead:
-      return "queue ahead";
-    case StepMode::kLatest:
-      return "latest sample";
-    case StepMode::kOwnClock:
-      return "own clock";
-  }
-  return "?";
+  static constexpr EnumName<StepMode> kNames[] = {{StepMode::kOnInput, "on input"},
+                                                  {StepMode::kJoin, "join"},
+                                                  {StepMode::kQueueAhead, "queue ahead"},
+                                                  {StepMode::kLatest, "latest sample"},
+                                                  {StepMode::kOwnClock, "own clock"}};
+  return name_of(mode, kNames, "?");
 }
 
 StepMode step_mode(const std::function<bool(const std::string&)>& free_running,
